@@ -1,0 +1,43 @@
+//! Command-line arguments (clap derive). Validation beyond types happens in the commands.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Plan how a service robot finds a person to help it, and bring them back.
+#[derive(Debug, Parser)]
+#[command(name = "person-search", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inspect ROS map_server maps.
+    #[command(subcommand)]
+    Map(MapCommand),
+}
+
+/// `person-search map ...`
+#[derive(Debug, Subcommand)]
+pub enum MapCommand {
+    /// Size, resolution, origin, free/occupied/unknown counts and the planning space of a map.
+    Info(MapInfoArgs),
+}
+
+/// `person-search map info`
+#[derive(Debug, Args)]
+pub struct MapInfoArgs {
+    /// The map_server YAML file.
+    pub map: PathBuf,
+    /// Robot radius in metres for the planning space (obstacles and unknown space are inflated
+    /// by it).
+    #[arg(long, default_value_t = 0.3)]
+    pub robot_radius: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,442 @@
+//! A* and Dijkstra on the planning space (8-connected, octile costs, no corner cutting).
+//!
+//! Costs are integers: a straight step costs [`STRAIGHT`] and a diagonal step [`DIAGONAL`]
+//! (√2 to 5 significant digits), in units of 1/[`STRAIGHT`] cells. Integer costs make both
+//! searches exact and deterministic, and make A*'s path cost equal, to the unit, the value of a
+//! Dijkstra field at the goal. A diagonal step is allowed only when both orthogonal neighbours
+//! it passes are passable, so a path never touches a blocked cell, not even at a corner.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::grid::{GridGeometry, Point};
+
+use super::space::{PlanError, PlanningSpace};
+
+/// Cost of a straight step.
+pub const STRAIGHT: u32 = 10_000;
+/// Cost of a diagonal step (≈ √2 · [`STRAIGHT`]).
+pub const DIAGONAL: u32 = 14_142;
+/// Marks an unreached cell in a cost field.
+pub const UNREACHED: u32 = u32::MAX;
+
+/// Converts an integer path cost to metres on a grid of the given resolution.
+pub fn cost_to_m(cost: u32, resolution: f64) -> f64 {
+    f64::from(cost) / f64::from(STRAIGHT) * resolution
+}
+
+/// A path as a list of grid cells, start first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GridPath {
+    /// Flat cell indices from start to goal (both included).
+    pub cells: Vec<usize>,
+    /// Integer cost (see [`STRAIGHT`]).
+    pub cost: u32,
+}
+
+impl GridPath {
+    /// Length in metres on a grid of the given resolution.
+    pub fn length_m(&self, resolution: f64) -> f64 {
+        cost_to_m(self.cost, resolution)
+    }
+
+    /// The path as a world polyline through cell centres, with straight runs merged (only the
+    /// cells where the direction changes are kept).
+    pub fn polyline(&self, geometry: &GridGeometry) -> Vec<Point> {
+        let mut out = Vec::new();
+        let n = self.cells.len();
+        for (k, &c) in self.cells.iter().enumerate() {
+            let keep = k == 0 || k + 1 == n || {
+                let a = self.cells[k - 1] as isize;
+                let b = c as isize;
+                let d = self.cells[k + 1] as isize;
+                b - a != d - b
+            };
+            if keep {
+                out.push(geometry.index_centre(c));
+            }
+        }
+        out
+    }
+}
+
+/// The eight moves on a grid of width `w`: (index offset, cost, orthogonal offsets to check).
+fn moves(w: usize) -> [(isize, u32, isize, isize); 8] {
+    let w = w as isize;
+    [
+        (1, STRAIGHT, 0, 0),
+        (-1, STRAIGHT, 0, 0),
+        (w, STRAIGHT, 0, 0),
+        (-w, STRAIGHT, 0, 0),
+        (w + 1, DIAGONAL, 1, w),
+        (w - 1, DIAGONAL, -1, w),
+        (-w + 1, DIAGONAL, 1, -w),
+        (-w - 1, DIAGONAL, -1, -w),
+    ]
+}
+
+/// Calls `f(neighbour, step_cost)` for every passable neighbour of passable cell `k`.
+#[inline]
+fn for_neighbours(
+    passable: &[bool],
+    table: &[(isize, u32, isize, isize); 8],
+    k: usize,
+    mut f: impl FnMut(usize, u32),
+) {
+    let ki = k as isize;
+    for &(off, cost, o1, o2) in table {
+        let n = (ki + off) as usize;
+        if !passable[n] {
+            continue;
+        }
+        if cost == DIAGONAL && !(passable[(ki + o1) as usize] && passable[(ki + o2) as usize]) {
+            continue;
+        }
+        f(n, cost);
+    }
+}
+
+/// Octile distance heuristic in integer cost units (consistent for the costs above).
+#[inline]
+fn octile(w: usize, a: usize, b: usize) -> u32 {
+    let (ai, aj) = (a % w, a / w);
+    let (bi, bj) = (b % w, b / w);
+    let dx = ai.abs_diff(bi) as u32;
+    let dy = aj.abs_diff(bj) as u32;
+    let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+    (hi - lo) * STRAIGHT + lo * DIAGONAL
+}
+
+/// Reusable buffers for repeated A* queries on one planning space; a query only resets the
+/// cells it touched.
+#[derive(Debug, Clone)]
+pub struct AStar {
+    g: Vec<u32>,
+    parent: Vec<u32>,
+    closed: Vec<bool>,
+    touched: Vec<usize>,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+}
+
+impl AStar {
+    /// Buffers for a space with `cells` cells.
+    pub fn new(cells: usize) -> Self {
+        Self {
+            g: vec![UNREACHED; cells],
+            parent: vec![u32::MAX; cells],
+            closed: vec![false; cells],
+            touched: Vec::new(),
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    fn reset(&mut self) {
+        for &k in &self.touched {
+            self.g[k] = UNREACHED;
+            self.parent[k] = u32::MAX;
+            self.closed[k] = false;
+        }
+        self.touched.clear();
+        self.heap.clear();
+    }
+
+    /// The cheapest path between two passable cells.
+    ///
+    /// Returns `None` when they are not connected (checked first, in constant time, from the
+    /// space's region labels). Ties between equal-cost paths are broken deterministically.
+    ///
+    /// # Complexity
+    /// O(E log E) in the number of expanded cells, at most the size of the region.
+    pub fn search(&mut self, space: &PlanningSpace, start: usize, goal: usize) -> Option<GridPath> {
+        if !space.is_passable(start) || !space.connected(start, goal) {
+            return None;
+        }
+        if self.g.len() != space.geometry().len() {
+            *self = Self::new(space.geometry().len());
+        }
+        self.reset();
+        let w = space.geometry().width();
+        let table = moves(w);
+        let passable = space.passable();
+        self.g[start] = 0;
+        self.touched.push(start);
+        self.heap.push(Reverse((key(octile(w, start, goal), 0), start as u32)));
+        while let Some(Reverse((_, k))) = self.heap.pop() {
+            let k = k as usize;
+            if self.closed[k] {
+                continue;
+            }
+            self.closed[k] = true;
+            if k == goal {
+                break;
+            }
+            let gk = self.g[k];
+            let (g, parent, touched, heap, closed) = (
+                &mut self.g,
+                &mut self.parent,
+                &mut self.touched,
+                &mut self.heap,
+                &self.closed,
+            );
+            for_neighbours(passable, &table, k, |n, c| {
+                if closed[n] {
+                    return;
+                }
+                let ng = gk + c;
+                if ng < g[n] {
+                    if g[n] == UNREACHED {
+                        touched.push(n);
+                    }
+                    g[n] = ng;
+                    parent[n] = k as u32;
+                    heap.push(Reverse((key(ng + octile(w, n, goal), ng), n as u32)));
+                }
+            });
+        }
+        let cost = self.g[goal];
+        if cost == UNREACHED {
+            return None;
+        }
+        let mut cells = vec![goal];
+        let mut k = goal;
+        while k != start {
+            k = self.parent[k] as usize;
+            cells.push(k);
+        }
+        cells.reverse();
+        Some(GridPath { cells, cost })
+    }
+
+    /// A* between two world points, each first fitted to the planning space with
+    /// [`PlanningSpace::snap`] (moved at most `max_snap` metres; the goal only into the start's
+    /// connected region).
+    ///
+    /// # Errors
+    /// The snapping errors, or [`PlanError::Unreachable`].
+    pub fn between(
+        &mut self,
+        space: &PlanningSpace,
+        start: Point,
+        goal: Point,
+        max_snap: f64,
+    ) -> Result<PlannedPath, PlanError> {
+        let s = space.snap("start", start, max_snap, None)?;
+        let comp = space.component(s.cell);
+        let g = match space.snap("goal", goal, max_snap, Some(comp)) {
+            Ok(g) => g,
+            // A goal that fits the space but only in another region is unreachable; any other
+            // failure (outside the map, no free cell near) is reported as it is.
+            Err(e) => {
+                return Err(match space.snap("goal", goal, max_snap, None) {
+                    Ok(_) => PlanError::Unreachable { start, goal },
+                    Err(_) => e,
+                });
+            }
+        };
+        let path = self
+            .search(space, s.cell, g.cell)
+            .ok_or(PlanError::Unreachable { start, goal })?;
+        Ok(PlannedPath::new(space.geometry(), path, s.moved, g.moved))
+    }
+}
+
+#[inline]
+fn key(f: u32, g: u32) -> u64 {
+    // Smaller f first; among equal f, larger g first (deeper nodes), which expands fewer cells.
+    (u64::from(f) << 32) | u64::from(u32::MAX - g)
+}
+
+/// A planned path in world terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedPath {
+    /// The grid path.
+    pub grid: GridPath,
+    /// World polyline through cell centres (straight runs merged), start first.
+    pub points: Vec<Point>,
+    /// Length in metres.
+    pub length: f64,
+    /// How far the start was moved to reach free space, in metres.
+    pub start_moved: f64,
+    /// How far the goal was moved to reach free space, in metres.
+    pub goal_moved: f64,
+}
+
+impl PlannedPath {
+    fn new(geometry: &GridGeometry, grid: GridPath, start_moved: f64, goal_moved: f64) -> Self {
+        let points = grid.polyline(geometry);
+        let length = grid.length_m(geometry.resolution());
+        Self {
+            grid,
+            points,
+            length,
+            start_moved,
+            goal_moved,
+        }
+    }
+}
+
+/// Path costs from one source cell to every cell of its region (Dijkstra).
+#[derive(Debug, Clone)]
+pub struct DistanceField {
+    geometry: GridGeometry,
+    source: usize,
+    cost: Vec<u32>,
+}
+
+impl DistanceField {
+    /// The field from passable cell `source` over the whole region.
+    ///
+    /// # Complexity
+    /// O(N log N) in the size of the region.
+    pub fn compute(space: &PlanningSpace, source: usize) -> Self {
+        Self::compute_bounded(space, source, u32::MAX)
+    }
+
+    /// The field from `source`, stopping at cost `max_cost`: cells farther away stay
+    /// unreached.
+    pub fn compute_bounded(space: &PlanningSpace, source: usize, max_cost: u32) -> Self {
+        let n = space.geometry().len();
+        let mut cost = vec![UNREACHED; n];
+        if space.is_passable(source) {
+            let w = space.geometry().width();
+            let table = moves(w);
+            let passable = space.passable();
+            let mut heap = BinaryHeap::new();
+            cost[source] = 0;
+            heap.push(Reverse((0u32, source as u32)));
+            while let Some(Reverse((c, k))) = heap.pop() {
+                let k = k as usize;
+                if c > cost[k] {
+                    continue;
+                }
+                for_neighbours(passable, &table, k, |nb, step| {
+                    let nc = c + step;
+                    if nc < cost[nb] && nc <= max_cost {
+                        cost[nb] = nc;
+                        heap.push(Reverse((nc, nb as u32)));
+                    }
+                });
+            }
+        }
+        Self {
+            geometry: *space.geometry(),
+            source,
+            cost,
+        }
+    }
+
+    /// The source cell.
+    pub fn source(&self) -> usize {
+        self.source
+    }
+
+    /// Integer cost of a cell, `None` when unreached.
+    pub fn cost(&self, cell: usize) -> Option<u32> {
+        let c = self.cost[cell];
+        (c != UNREACHED).then_some(c)
+    }
+
+    /// The raw cost array ([`UNREACHED`] for unreached cells).
+    pub fn costs(&self) -> &[u32] {
+        &self.cost
+    }
+
+    /// Path distance from the source to a cell, in metres.
+    pub fn distance_m(&self, cell: usize) -> Option<f64> {
+        self.cost(cell)
+            .map(|c| cost_to_m(c, self.geometry.resolution()))
+    }
+
+    /// Path distance from the source to the cell containing a world point, in metres.
+    pub fn distance_at(&self, p: Point) -> Option<f64> {
+        self.geometry.index_of(p).and_then(|k| self.distance_m(k))
+    }
+
+    /// A cheapest path from `cell` back to the source, found by descending the field
+    /// (deterministic: the first consistent neighbour in a fixed order).
+    pub fn path_to_source(&self, space: &PlanningSpace, cell: usize) -> Option<GridPath> {
+        let total = self.cost(cell)?;
+        let table = moves(self.geometry.width());
+        let passable = space.passable();
+        let mut cells = vec![cell];
+        let mut k = cell;
+        while k != self.source {
+            let ck = self.cost[k];
+            let mut next = None;
+            for_neighbours(passable, &table, k, |n, step| {
+                if next.is_none() && self.cost[n] != UNREACHED && self.cost[n] + step == ck {
+                    next = Some(n);
+                }
+            });
+            k = next?;
+            cells.push(k);
+        }
+        Some(GridPath { cells, cost: total })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::GridGeometry;
+
+    fn space_from(rows: &[&str]) -> PlanningSpace {
+        // rows[0] is the top row, as in an image.
+        let h = rows.len();
+        let w = rows[0].len();
+        let g = GridGeometry::new(w, h, 1.0, [0.0; 3]).unwrap();
+        let mut mask = vec![false; w * h];
+        for (r, row) in rows.iter().enumerate() {
+            let j = h - 1 - r;
+            for (i, ch) in row.chars().enumerate() {
+                mask[j * w + i] = ch == '.';
+            }
+        }
+        PlanningSpace::from_passable(g, mask)
+    }
+
+    #[test]
+    fn straight_and_diagonal_costs() {
+        let s = space_from(&["#######", "#.....#", "#.....#", "#.....#", "#######"]);
+        let g = *s.geometry();
+        let mut a = AStar::new(g.len());
+        let p = a.search(&s, g.index(1, 1), g.index(5, 1)).unwrap();
+        assert_eq!(p.cost, 4 * STRAIGHT);
+        let p = a.search(&s, g.index(1, 1), g.index(3, 3)).unwrap();
+        assert_eq!(p.cost, 2 * DIAGONAL);
+        let p = a.search(&s, g.index(1, 1), g.index(5, 3)).unwrap();
+        assert_eq!(p.cost, 2 * DIAGONAL + 2 * STRAIGHT);
+        assert_eq!(p.polyline(&g).len(), 3);
+    }
+
+    #[test]
+    fn no_corner_cutting() {
+        // Two free cells touching only at a corner are not connected.
+        let s = space_from(&["####", "#.##", "##.#", "####"]);
+        let g = *s.geometry();
+        let mut a = AStar::new(g.len());
+        assert!(a.search(&s, g.index(1, 2), g.index(2, 1)).is_none());
+    }
+
+    #[test]
+    fn around_a_wall() {
+        let s = space_from(&[
+            "#########",
+            "#...#...#",
+            "#...#...#",
+            "#.......#",
+            "#########",
+        ]);
+        let g = *s.geometry();
+        let mut a = AStar::new(g.len());
+        let p = a.search(&s, g.index(1, 3), g.index(7, 3)).unwrap();
+        for &c in &p.cells {
+            assert!(s.is_passable(c));
+        }
+        let f = DistanceField::compute(&s, g.index(1, 3));
+        assert_eq!(f.cost(g.index(7, 3)), Some(p.cost));
+        let back = f.path_to_source(&s, g.index(7, 3)).unwrap();
+        assert_eq!(back.cost, p.cost);
+        assert_eq!(*back.cells.last().unwrap(), g.index(1, 3));
+    }
+}

@@ -1,0 +1,267 @@
+//! The planning space: where the robot's centre may be.
+
+use thiserror::Error;
+
+use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, squared_distance_transform};
+
+/// Errors of path planning.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlanError {
+    /// The robot radius is negative or not finite.
+    #[error("robot radius {0} m is invalid (expected a finite number >= 0)")]
+    BadRadius(f64),
+    /// A point lies outside the map.
+    #[error("{what} {point} lies outside the map")]
+    OutsideMap {
+        /// Which point ("start", "goal", "help location", ...).
+        what: String,
+        /// The point, in world coordinates.
+        point: Point,
+    },
+    /// A point lies in an obstacle (or too close to one for the robot) and no free cell is near.
+    #[error(
+        "{what} {point} is not in free space (an obstacle, unknown space or closer than the robot \
+         radius to a wall) and no free cell lies within {max_snap:.2} m"
+    )]
+    NotFree {
+        /// Which point.
+        what: String,
+        /// The point, in world coordinates.
+        point: Point,
+        /// The largest distance a point may be moved.
+        max_snap: f64,
+    },
+    /// No path connects start and goal.
+    #[error("no path from {start} to {goal}: they lie in separate free regions of the map")]
+    Unreachable {
+        /// Start, in world coordinates.
+        start: Point,
+        /// Goal, in world coordinates.
+        goal: Point,
+    },
+}
+
+/// The inflated free space of a map: the cells the robot's centre may occupy.
+///
+/// A cell is passable when it is free and no occupied or unknown cell centre lies within the
+/// robot radius of its centre. Cells on the outermost ring of the grid are never passable (the
+/// robot would leave the map), which also lets the searches skip bounds checks. Connected
+/// regions are labelled once, so that unreachable goals are refused in constant time.
+#[derive(Debug, Clone)]
+pub struct PlanningSpace {
+    geometry: GridGeometry,
+    passable: Vec<bool>,
+    component: Vec<u32>,
+    robot_radius: f64,
+}
+
+/// Label of cells that are not passable.
+pub const NO_COMPONENT: u32 = u32::MAX;
+
+/// A point after it was fitted to the planning space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Snapped {
+    /// Flat index of the cell.
+    pub cell: usize,
+    /// Centre of that cell, in world coordinates.
+    pub point: Point,
+    /// How far the original point was moved, in metres (0 when its own cell was passable).
+    pub moved: f64,
+}
+
+impl PlanningSpace {
+    /// The inflated free space of `grid` for a robot of radius `robot_radius` metres.
+    ///
+    /// # Errors
+    /// If the radius is negative or not finite.
+    pub fn new(grid: &OccupancyGrid, robot_radius: f64) -> Result<Self, PlanError> {
+        if !(robot_radius.is_finite() && robot_radius >= 0.0) {
+            return Err(PlanError::BadRadius(robot_radius));
+        }
+        let g = *grid.geometry();
+        let blocked: Vec<bool> = grid.cells().iter().map(|c| *c != Occupancy::Free).collect();
+        let r_cells = robot_radius / g.resolution();
+        let limit = r_cells * r_cells + 1e-9;
+        let passable = if r_cells > 0.0 {
+            let d2 = squared_distance_transform(g.width(), g.height(), &blocked);
+            d2.iter().map(|&d| d > limit).collect()
+        } else {
+            blocked.iter().map(|b| !b).collect()
+        };
+        Ok(Self::from_passable_inner(g, passable, robot_radius))
+    }
+
+    /// A planning space from a passability mask (flat, row 0 at the bottom). The outer ring is
+    /// made impassable.
+    ///
+    /// # Panics
+    /// If the mask length is not the number of cells.
+    pub fn from_passable(geometry: GridGeometry, passable: Vec<bool>) -> Self {
+        assert_eq!(passable.len(), geometry.len(), "mask length must be width × height");
+        Self::from_passable_inner(geometry, passable, 0.0)
+    }
+
+    fn from_passable_inner(geometry: GridGeometry, mut passable: Vec<bool>, radius: f64) -> Self {
+        let (w, h) = (geometry.width(), geometry.height());
+        for i in 0..w {
+            passable[i] = false;
+            passable[(h - 1) * w + i] = false;
+        }
+        for j in 0..h {
+            passable[j * w] = false;
+            passable[j * w + w - 1] = false;
+        }
+        let component = label_components(w, h, &passable);
+        Self {
+            geometry,
+            passable,
+            component,
+            robot_radius: radius,
+        }
+    }
+
+    /// The grid geometry.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// The robot radius the space was inflated by, in metres.
+    pub fn robot_radius(&self) -> f64 {
+        self.robot_radius
+    }
+
+    /// Whether the cell with flat index `cell` is passable.
+    pub fn is_passable(&self, cell: usize) -> bool {
+        self.passable[cell]
+    }
+
+    /// Whether the cell containing a world point is passable (false outside the map).
+    pub fn is_passable_at(&self, p: Point) -> bool {
+        self.geometry.index_of(p).is_some_and(|k| self.passable[k])
+    }
+
+    /// The passability mask, flat.
+    pub fn passable(&self) -> &[bool] {
+        &self.passable
+    }
+
+    /// Number of passable cells.
+    pub fn passable_count(&self) -> usize {
+        self.passable.iter().filter(|&&p| p).count()
+    }
+
+    /// Connected-region label of a cell ([`NO_COMPONENT`] when not passable).
+    pub fn component(&self, cell: usize) -> u32 {
+        self.component[cell]
+    }
+
+    /// Sizes (in cells) of the connected regions, indexed by region label.
+    pub fn region_sizes(&self) -> Vec<usize> {
+        let mut sizes = Vec::new();
+        for &c in &self.component {
+            if c != NO_COMPONENT {
+                let c = c as usize;
+                if c >= sizes.len() {
+                    sizes.resize(c + 1, 0);
+                }
+                sizes[c] += 1;
+            }
+        }
+        sizes
+    }
+
+    /// Whether two passable cells are connected by some path.
+    pub fn connected(&self, a: usize, b: usize) -> bool {
+        self.component[a] != NO_COMPONENT && self.component[a] == self.component[b]
+    }
+
+    /// Fits a world point to the planning space: its own cell when passable, otherwise the
+    /// passable cell whose centre is nearest (within `max_snap` metres), optionally restricted to
+    /// the connected region `within` (a cell label from [`Self::component`]).
+    ///
+    /// Ties go to the smaller flat index, so the result is deterministic.
+    ///
+    /// # Errors
+    /// [`PlanError::OutsideMap`] outside the grid, [`PlanError::NotFree`] when no suitable cell
+    /// lies within `max_snap`.
+    pub fn snap(
+        &self,
+        what: &str,
+        p: Point,
+        max_snap: f64,
+        within: Option<u32>,
+    ) -> Result<Snapped, PlanError> {
+        let g = &self.geometry;
+        let Some((ci, cj)) = g.cell_of(p) else {
+            return Err(PlanError::OutsideMap {
+                what: what.to_string(),
+                point: p,
+            });
+        };
+        let own = g.index(ci, cj);
+        let ok = |k: usize| self.passable[k] && within.is_none_or(|c| self.component[k] == c);
+        if ok(own) {
+            return Ok(Snapped {
+                cell: own,
+                point: g.cell_centre(ci, cj),
+                moved: 0.0,
+            });
+        }
+        let reach = (max_snap.max(0.0) / g.resolution()).ceil() as usize + 1;
+        let i0 = ci.saturating_sub(reach);
+        let j0 = cj.saturating_sub(reach);
+        let i1 = (ci + reach).min(g.width() - 1);
+        let j1 = (cj + reach).min(g.height() - 1);
+        let mut best: Option<(f64, usize)> = None;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = g.index(i, j);
+                if !ok(k) {
+                    continue;
+                }
+                let d = g.cell_centre(i, j).distance(p);
+                if d <= max_snap && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
+                    best = Some((d, k));
+                }
+            }
+        }
+        match best {
+            Some((d, k)) => Ok(Snapped {
+                cell: k,
+                point: g.index_centre(k),
+                moved: d,
+            }),
+            None => Err(PlanError::NotFree {
+                what: what.to_string(),
+                point: p,
+                max_snap,
+            }),
+        }
+    }
+}
+
+/// Labels the 4-connected regions of passable cells. With the no-corner-cutting rule of the
+/// searches, 8-connected moves connect exactly the 4-connected regions.
+fn label_components(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
+    let mut label = vec![NO_COMPONENT; w * h];
+    let mut next = 0u32;
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if !passable[start] || label[start] != NO_COMPONENT {
+            continue;
+        }
+        label[start] = next;
+        stack.push(start);
+        while let Some(k) = stack.pop() {
+            // The outer ring is never passable, so neighbours are in range.
+            for n in [k - 1, k + 1, k - w, k + w] {
+                if passable[n] && label[n] == NO_COMPONENT {
+                    label[n] = next;
+                    stack.push(n);
+                }
+            }
+        }
+        next += 1;
+    }
+    label
+}
