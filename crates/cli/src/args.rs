@@ -35,7 +35,7 @@ pub struct MapInfoArgs {
     pub map: PathBuf,
     /// Robot radius in metres for the planning space (obstacles and unknown space are inflated
     /// by it).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     pub robot_radius: f64,
     /// Print JSON instead of text.
     #[arg(long)]

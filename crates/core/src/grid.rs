@@ -38,6 +38,7 @@ impl Point {
     }
 
     /// The point `t` of the way from `self` to `other` (`t = 0` is `self`, `t = 1` is `other`).
+    #[must_use]
     pub fn lerp(self, other: Self, t: f64) -> Self {
         Self::new(
             self.x + (other.x - self.x) * t,
@@ -89,7 +90,10 @@ impl Frame2 {
     pub fn to_local(&self, p: Point) -> Point {
         let dx = p.x - self.x;
         let dy = p.y - self.y;
-        Point::new(self.cos * dx + self.sin * dy, -self.sin * dx + self.cos * dy)
+        Point::new(
+            self.cos * dx + self.sin * dy,
+            -self.sin * dx + self.cos * dy,
+        )
     }
 
     /// World coordinates of a local point.
@@ -440,7 +444,11 @@ impl OccupancyGrid {
 /// nearest cell where `seed` is true (`f64::INFINITY` when there is none). Runs in
 /// O(width × height).
 pub fn squared_distance_transform(width: usize, height: usize, seed: &[bool]) -> Vec<f64> {
-    assert_eq!(seed.len(), width * height, "seed length must be width × height");
+    assert_eq!(
+        seed.len(),
+        width * height,
+        "seed length must be width × height"
+    );
     let inf = f64::INFINITY;
     let mut d: Vec<f64> = seed.iter().map(|&s| if s { 0.0 } else { inf }).collect();
     let n = width.max(height);
@@ -516,6 +524,10 @@ fn dt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 }
 
 #[cfg(test)]
+#[expect(
+    clippy::approx_constant,
+    reason = "the Stata map's origin yaw is literally 3.14"
+)]
 mod tests {
     use super::*;
 
@@ -533,7 +545,10 @@ mod tests {
         }
         // A quarter turn maps local +x to world +y.
         let q = Frame2::new(1.0, 1.0, std::f64::consts::FRAC_PI_2);
-        assert!(close(q.to_world(Point::new(1.0, 0.0)), Point::new(1.0, 2.0)));
+        assert!(close(
+            q.to_world(Point::new(1.0, 0.0)),
+            Point::new(1.0, 2.0)
+        ));
     }
 
     #[test]
@@ -583,7 +598,7 @@ mod tests {
     fn edt_matches_brute_force() {
         let (w, h) = (23, 17);
         let mut seed = vec![false; w * h];
-        for &k in &[0usize, 40, 77, 200, 391] {
+        for &k in &[0usize, 40, 77, 200, 390] {
             seed[k] = true;
         }
         let d = squared_distance_transform(w, h, &seed);

@@ -14,7 +14,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         _ => Path::new("."),
     };
     let with_name = |e: std::io::Error| {
-        std::io::Error::new(e.kind(), format!("{}: cannot write the file: {e}", path.display()))
+        std::io::Error::new(
+            e.kind(),
+            format!("{}: cannot write the file: {e}", path.display()),
+        )
     };
     let mut tmp = tempfile::Builder::new()
         .prefix(".person-search-")

@@ -80,7 +80,10 @@ fn pgm_header(bytes: &[u8], count: usize) -> Result<(Vec<String>, usize), String
             }
         }
         let start = k;
-        while bytes.get(k).is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#') {
+        while bytes
+            .get(k)
+            .is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#')
+        {
             k += 1;
         }
         tokens.push(String::from_utf8_lossy(&bytes[start..k]).into_owned());
@@ -164,10 +167,12 @@ fn decode_pgm(bytes: &[u8]) -> Result<Image, String> {
         }
         out
     };
-    if tokens[0] == "P5" {
-        if let Some(v) = samples.iter().find(|&&v| usize::from(v) > max) {
-            return Err(format!("PGM pixel value {v} exceeds the declared maximum {max}"));
-        }
+    if tokens[0] == "P5"
+        && let Some(v) = samples.iter().find(|&&v| usize::from(v) > max)
+    {
+        return Err(format!(
+            "PGM pixel value {v} exceeds the declared maximum {max}"
+        ));
     }
     Ok(Image {
         width,
@@ -231,7 +236,11 @@ fn decode_png(bytes: &[u8]) -> Result<Image, String> {
 
 /// Encodes grey samples (rows from the top) as a binary PGM (P5, maximum 255).
 pub fn encode_pgm(width: usize, height: usize, grey: &[u8]) -> Vec<u8> {
-    assert_eq!(grey.len(), width * height, "sample count must be width × height");
+    assert_eq!(
+        grey.len(),
+        width * height,
+        "sample count must be width × height"
+    );
     let mut out = format!("P5\n# CREATOR: person-search\n{width} {height}\n255\n").into_bytes();
     out.extend_from_slice(grey);
     out
@@ -253,14 +262,30 @@ mod tests {
 
     #[test]
     fn pgm_errors() {
-        assert!(decode(b"P5\n3 2\n255\n\x00\x01").unwrap_err().contains("truncated"));
+        assert!(
+            decode(b"P5\n3 2\n255\n\x00\x01")
+                .unwrap_err()
+                .contains("truncated")
+        );
         assert!(decode(b"P5\n3 2\n65535\n").unwrap_err().contains("16-bit"));
-        assert!(decode(b"P2\n2 1\n255\n1").unwrap_err().contains("truncated"));
-        assert!(decode(b"P2\n2 1\n255\n1 300").unwrap_err().contains("exceeds"));
+        assert!(
+            decode(b"P2\n2 1\n255\n1")
+                .unwrap_err()
+                .contains("truncated")
+        );
+        assert!(
+            decode(b"P2\n2 1\n255\n1 300")
+                .unwrap_err()
+                .contains("exceeds")
+        );
         assert!(decode(b"P5\n0 2\n255\n").unwrap_err().contains("empty"));
         assert!(decode(b"P5\nx 2\n255\n").unwrap_err().contains("width"));
         assert!(decode(b"GIF89a").unwrap_err().contains("unrecognised"));
         assert!(decode(b"").unwrap_err().contains("empty"));
-        assert!(decode(b"\x89PNG\r\n\x1a\n\0\0").unwrap_err().contains("PNG"));
+        assert!(
+            decode(b"\x89PNG\r\n\x1a\n\0\0")
+                .unwrap_err()
+                .contains("PNG")
+        );
     }
 }

@@ -240,10 +240,7 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
         if p.is_absolute() {
             p.to_path_buf()
         } else {
-            yaml_path
-                .parent()
-                .unwrap_or_else(|| Path::new("."))
-                .join(p)
+            yaml_path.parent().unwrap_or_else(|| Path::new(".")).join(p)
         }
     };
 
@@ -272,11 +269,7 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
             o
         }
         y => {
-            return Err(f.bad(
-                "origin",
-                "a list of three numbers [x, y, yaw]",
-                describe(y),
-            ));
+            return Err(f.bad("origin", "a list of three numbers [x, y, yaw]", describe(y)));
         }
     };
 
@@ -312,11 +305,7 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
             "scale" => MapMode::Scale,
             "raw" => MapMode::Raw,
             other => {
-                return Err(f.bad(
-                    "mode",
-                    "one of trinary, scale, raw",
-                    format!("{other:?}"),
-                ));
+                return Err(f.bad("mode", "one of trinary, scale, raw", format!("{other:?}")));
             }
         },
         y => return Err(f.bad("mode", "one of trinary, scale, raw", describe(y))),
@@ -355,11 +344,11 @@ pub fn grid_from_image(meta: &MapMeta, img: &Image) -> Result<OccupancyGrid, Str
             let alpha = img.has_alpha.then(|| px[img.colour_channels]);
             let mut sum: f64 = colour.iter().map(|&c| f64::from(c)).sum();
             let mut count = colour.len() as f64;
-            if meta.mode == MapMode::Trinary {
-                if let Some(a) = alpha {
-                    sum += f64::from(a);
-                    count += 1.0;
-                }
+            if meta.mode == MapMode::Trinary
+                && let Some(a) = alpha
+            {
+                sum += f64::from(a);
+                count += 1.0;
             }
             let shade = sum / count / max;
             let occ = if meta.negate { shade } else { 1.0 - shade };

@@ -68,26 +68,42 @@ fn negate() {
 #[test]
 fn scale_mode() {
     let (c, v) = rows(&fixtures().join("room_scale.yaml"));
-    assert_eq!(v, vec![
-        vec![100, 100, 100, 100],
-        vec![0, 0, 91, 0],
-        vec![0, 0, 0, 22]
-    ]);
-    assert_eq!(c, vec![vec![O, O, O, O], vec![F, F, U, F], vec![F, F, F, U]]);
+    assert_eq!(
+        v,
+        vec![
+            vec![100, 100, 100, 100],
+            vec![0, 0, 91, 0],
+            vec![0, 0, 0, 22]
+        ]
+    );
+    assert_eq!(
+        c,
+        vec![vec![O, O, O, O], vec![F, F, U, F], vec![F, F, F, U]]
+    );
 }
 
 #[test]
 fn raw_mode() {
     let (c, v) = rows(&fixtures().join("room_raw.yaml"));
-    assert_eq!(v, vec![
-        vec![0, 0, 0, 0],
-        vec![-1, -1, 100, -1],
-        vec![-1, -1, -1, -1]
-    ]);
-    assert_eq!(c, vec![vec![F, F, F, F], vec![U, U, O, U], vec![U, U, U, U]]);
+    assert_eq!(
+        v,
+        vec![
+            vec![0, 0, 0, 0],
+            vec![-1, -1, 100, -1],
+            vec![-1, -1, -1, -1]
+        ]
+    );
+    assert_eq!(
+        c,
+        vec![vec![F, F, F, F], vec![U, U, O, U], vec![U, U, U, U]]
+    );
 }
 
 #[test]
+#[expect(
+    clippy::approx_constant,
+    reason = "the Stata map's origin yaw is literally 3.14"
+)]
 fn rotated_origin_round_trip() {
     let m = load_map(&fixtures().join("room_rotated.yaml")).unwrap();
     let g = m.grid.geometry();
@@ -131,7 +147,13 @@ fn yaml(dir: &Path, name: &str, image: &str, extra: &str) -> std::path::PathBuf 
 fn png_grey_rgb_rgba() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    write_png(&d.join("g.png"), 3, 1, png::ColorType::Grayscale, &[0, 205, 254]);
+    write_png(
+        &d.join("g.png"),
+        3,
+        1,
+        png::ColorType::Grayscale,
+        &[0, 205, 254],
+    );
     // RGB averaged: (0+0+30)/3 = 10 -> occupied; (254,254,254) free; (255, 0, 200) mean 151.67
     // -> occ 0.405 unknown.
     write_png(
@@ -175,36 +197,186 @@ const GOOD_PGM: &[u8] = b"P5\n2 2\n255\n\x00\xfe\xfe\xfe";
 fn malformed_inputs_give_one_clear_error() {
     let base = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
     let cases = [
-        Bad { name: "missing image", yaml: "resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: None, message: &["missing key `image`"] },
-        Bad { name: "missing resolution", yaml: "image: m.pgm\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["missing key `resolution`"] },
-        Bad { name: "missing origin", yaml: "image: m.pgm\nresolution: 0.05\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["missing key `origin`"] },
-        Bad { name: "missing negate", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["missing key `negate`"] },
-        Bad { name: "missing occupied_thresh", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["missing key `occupied_thresh`"] },
-        Bad { name: "missing free_thresh", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\n", image: Some(GOOD_PGM), message: &["missing key `free_thresh`"] },
-        Bad { name: "resolution text", yaml: "image: m.pgm\nresolution: fine\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `resolution`", "positive number", "\"fine\""] },
-        Bad { name: "negative resolution", yaml: "image: m.pgm\nresolution: -0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `resolution`", "-0.05"] },
-        Bad { name: "zero resolution", yaml: "image: m.pgm\nresolution: 0\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `resolution`"] },
-        Bad { name: "origin two numbers", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `origin`", "three numbers", "2 items"] },
-        Bad { name: "origin text item", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, a, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `origin`", "position 2"] },
-        Bad { name: "origin scalar", yaml: "image: m.pgm\nresolution: 0.05\norigin: 3\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `origin`"] },
-        Bad { name: "negate 2", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 2\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `negate`"] },
-        Bad { name: "thresholds out of order", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.2\nfree_thresh: 0.6\n", image: Some(GOOD_PGM), message: &["key `free_thresh`", "below occupied_thresh"] },
-        Bad { name: "threshold above 1", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 1.5\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `occupied_thresh`", "[0, 1]"] },
-        Bad { name: "threshold text", yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: high\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `occupied_thresh`"] },
-        Bad { name: "unknown mode", yaml: "image: m.pgm\nmode: fuzzy\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: Some(GOOD_PGM), message: &["key `mode`", "fuzzy"] },
-        Bad { name: "image a number", yaml: "image: 7\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", image: None, message: &["key `image`"] },
-        Bad { name: "not a mapping", yaml: "- a\n- b\n", image: None, message: &["expected a mapping"] },
-        Bad { name: "syntax", yaml: "image: [unclosed\n", image: None, message: &["not valid YAML"] },
-        Bad { name: "empty yaml", yaml: "", image: None, message: &["no YAML document"] },
-        Bad { name: "missing image file", yaml: base, image: None, message: &["image", "m.pgm", "cannot read"] },
-        Bad { name: "truncated pgm", yaml: base, image: Some(b"P5\n2 2\n255\n\x00\xfe"), message: &["m.pgm", "truncated", "expected 4 bytes"] },
-        Bad { name: "pgm too long", yaml: base, image: Some(b"P5\n2 2\n255\n\x00\xfe\xfe\xfe\xfe"), message: &["m.pgm", "1 bytes more"] },
-        Bad { name: "16-bit pgm", yaml: base, image: Some(b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00\x00"), message: &["m.pgm", "16-bit"] },
-        Bad { name: "truncated header", yaml: base, image: Some(b"P5\n2"), message: &["m.pgm", "header is truncated"] },
-        Bad { name: "zero size", yaml: base, image: Some(b"P5\n0 0\n255\n"), message: &["m.pgm", "empty"] },
-        Bad { name: "empty image", yaml: base, image: Some(b""), message: &["m.pgm", "empty"] },
-        Bad { name: "not an image", yaml: base, image: Some(b"hello"), message: &["m.pgm", "not a PGM"] },
-        Bad { name: "corrupt png", yaml: base, image: Some(b"\x89PNG\r\n\x1a\nxxxx"), message: &["m.pgm", "PNG"] },
+        Bad {
+            name: "missing image",
+            yaml: "resolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: None,
+            message: &["missing key `image`"],
+        },
+        Bad {
+            name: "missing resolution",
+            yaml: "image: m.pgm\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["missing key `resolution`"],
+        },
+        Bad {
+            name: "missing origin",
+            yaml: "image: m.pgm\nresolution: 0.05\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["missing key `origin`"],
+        },
+        Bad {
+            name: "missing negate",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["missing key `negate`"],
+        },
+        Bad {
+            name: "missing occupied_thresh",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["missing key `occupied_thresh`"],
+        },
+        Bad {
+            name: "missing free_thresh",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\n",
+            image: Some(GOOD_PGM),
+            message: &["missing key `free_thresh`"],
+        },
+        Bad {
+            name: "resolution text",
+            yaml: "image: m.pgm\nresolution: fine\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `resolution`", "positive number", "\"fine\""],
+        },
+        Bad {
+            name: "negative resolution",
+            yaml: "image: m.pgm\nresolution: -0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `resolution`", "-0.05"],
+        },
+        Bad {
+            name: "zero resolution",
+            yaml: "image: m.pgm\nresolution: 0\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `resolution`"],
+        },
+        Bad {
+            name: "origin two numbers",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `origin`", "three numbers", "2 items"],
+        },
+        Bad {
+            name: "origin text item",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, a, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `origin`", "position 2"],
+        },
+        Bad {
+            name: "origin scalar",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: 3\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `origin`"],
+        },
+        Bad {
+            name: "negate 2",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 2\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `negate`"],
+        },
+        Bad {
+            name: "thresholds out of order",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.2\nfree_thresh: 0.6\n",
+            image: Some(GOOD_PGM),
+            message: &["key `free_thresh`", "below occupied_thresh"],
+        },
+        Bad {
+            name: "threshold above 1",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 1.5\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `occupied_thresh`", "[0, 1]"],
+        },
+        Bad {
+            name: "threshold text",
+            yaml: "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: high\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `occupied_thresh`"],
+        },
+        Bad {
+            name: "unknown mode",
+            yaml: "image: m.pgm\nmode: fuzzy\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: Some(GOOD_PGM),
+            message: &["key `mode`", "fuzzy"],
+        },
+        Bad {
+            name: "image a number",
+            yaml: "image: 7\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            image: None,
+            message: &["key `image`"],
+        },
+        Bad {
+            name: "not a mapping",
+            yaml: "- a\n- b\n",
+            image: None,
+            message: &["expected a mapping"],
+        },
+        Bad {
+            name: "syntax",
+            yaml: "image: [unclosed\n",
+            image: None,
+            message: &["not valid YAML"],
+        },
+        Bad {
+            name: "empty yaml",
+            yaml: "",
+            image: None,
+            message: &["no YAML document"],
+        },
+        Bad {
+            name: "missing image file",
+            yaml: base,
+            image: None,
+            message: &["image", "m.pgm", "cannot read"],
+        },
+        Bad {
+            name: "truncated pgm",
+            yaml: base,
+            image: Some(b"P5\n2 2\n255\n\x00\xfe"),
+            message: &["m.pgm", "truncated", "expected 4 bytes"],
+        },
+        Bad {
+            name: "pgm too long",
+            yaml: base,
+            image: Some(b"P5\n2 2\n255\n\x00\xfe\xfe\xfe\xfe"),
+            message: &["m.pgm", "1 bytes more"],
+        },
+        Bad {
+            name: "16-bit pgm",
+            yaml: base,
+            image: Some(b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00\x00"),
+            message: &["m.pgm", "16-bit"],
+        },
+        Bad {
+            name: "truncated header",
+            yaml: base,
+            image: Some(b"P5\n2"),
+            message: &["m.pgm", "header is truncated"],
+        },
+        Bad {
+            name: "zero size",
+            yaml: base,
+            image: Some(b"P5\n0 0\n255\n"),
+            message: &["m.pgm", "empty"],
+        },
+        Bad {
+            name: "empty image",
+            yaml: base,
+            image: Some(b""),
+            message: &["m.pgm", "empty"],
+        },
+        Bad {
+            name: "not an image",
+            yaml: base,
+            image: Some(b"hello"),
+            message: &["m.pgm", "not a PGM"],
+        },
+        Bad {
+            name: "corrupt png",
+            yaml: base,
+            image: Some(b"\x89PNG\r\n\x1a\nxxxx"),
+            message: &["m.pgm", "PNG"],
+        },
     ];
     for case in &cases {
         let dir = tempfile::tempdir().unwrap();
@@ -215,11 +387,20 @@ fn malformed_inputs_give_one_clear_error() {
         }
         let err = load_map(&y).expect_err(case.name);
         let msg = err.to_string();
-        assert!(msg.contains("m.yaml"), "{}: message does not name the file: {msg}", case.name);
+        assert!(
+            msg.contains("m.yaml"),
+            "{}: message does not name the file: {msg}",
+            case.name
+        );
         for part in case.message {
             assert!(msg.contains(part), "{}: {msg:?} lacks {part:?}", case.name);
         }
-        assert_eq!(msg.lines().count(), 1, "{}: one line expected: {msg}", case.name);
+        assert_eq!(
+            msg.lines().count(),
+            1,
+            "{}: one line expected: {msg}",
+            case.name
+        );
     }
     // A file that does not exist at all.
     let err = load_map(Path::new("/nonexistent/map.yaml")).unwrap_err();
@@ -238,7 +419,16 @@ fn write_then_load_round_trip() {
 }
 
 /// (file, width, height, resolution, origin, free, occupied, unknown)
-type Expect = (&'static str, usize, usize, f64, [f64; 3], usize, usize, usize);
+type Expect = (
+    &'static str,
+    usize,
+    usize,
+    f64,
+    [f64; 3],
+    usize,
+    usize,
+    usize,
+);
 
 #[test]
 fn real_maps_load_with_their_documented_sizes() {
@@ -248,13 +438,76 @@ fn real_maps_load_with_their_documented_sizes() {
     // Sizes and origins from each folder's README; counts checked against its percentages
     // (ATC 96.3 % free / 3.7 % occupied, building 31 96 % / 3.9 %, willow ~0.15 % occupied).
     let expect: [Expect; 7] = [
-        ("atc_copa_map/atc_map.yaml", 2800, 1200, 0.05, [-60.0, -40.0, 0.0], 3_234_016, 125_958, 26),
-        ("atc_copa_map/atc_map_pgm.yaml", 2800, 1200, 0.05, [-60.0, -40.0, 0.0], 3_234_016, 125_958, 26),
-        ("mit_racecar_maps/building_31.yaml", 693, 648, 0.05, [-26.0, -11.0, 0.0], 431_063, 17_553, 448),
-        ("mit_racecar_maps/building_31_pgm.yaml", 693, 648, 0.05, [-26.0, -11.0, 0.0], 431_063, 17_553, 448),
-        ("willow_garage_map/willow-2010-02-18-0.10.yaml", 566, 608, 0.1, [0.0, 0.0, 0.0], 109_207, 544, 234_377),
-        ("eth_ucy/eth/map_world.yaml", 280, 240, 0.1, [-11.0, -7.0, 0.0], 53_261, 1_199, 12_740),
-        ("eth_ucy/hotel/map_world.yaml", 150, 220, 0.1, [-7.0, -14.0, 0.0], 15_838, 248, 16_914),
+        (
+            "atc_copa_map/atc_map.yaml",
+            2800,
+            1200,
+            0.05,
+            [-60.0, -40.0, 0.0],
+            3_234_016,
+            125_958,
+            26,
+        ),
+        (
+            "atc_copa_map/atc_map_pgm.yaml",
+            2800,
+            1200,
+            0.05,
+            [-60.0, -40.0, 0.0],
+            3_234_016,
+            125_958,
+            26,
+        ),
+        (
+            "mit_racecar_maps/building_31.yaml",
+            693,
+            648,
+            0.05,
+            [-26.0, -11.0, 0.0],
+            431_063,
+            17_553,
+            448,
+        ),
+        (
+            "mit_racecar_maps/building_31_pgm.yaml",
+            693,
+            648,
+            0.05,
+            [-26.0, -11.0, 0.0],
+            431_063,
+            17_553,
+            448,
+        ),
+        (
+            "willow_garage_map/willow-2010-02-18-0.10.yaml",
+            566,
+            608,
+            0.1,
+            [0.0, 0.0, 0.0],
+            109_207,
+            544,
+            234_377,
+        ),
+        (
+            "eth_ucy/eth/map_world.yaml",
+            280,
+            240,
+            0.1,
+            [-11.0, -7.0, 0.0],
+            53_261,
+            1_199,
+            12_740,
+        ),
+        (
+            "eth_ucy/hotel/map_world.yaml",
+            150,
+            220,
+            0.1,
+            [-7.0, -14.0, 0.0],
+            15_838,
+            248,
+            16_914,
+        ),
     ];
     for (file, w, h, res, origin, free, occ, unk) in expect {
         let m = load_map(&data.join(file)).unwrap();

@@ -100,7 +100,11 @@ pub fn info(a: &MapInfoArgs) -> Result<()> {
         info.origin[0],
         info.origin[1],
         info.origin[2],
-        if info.origin[2] == 0.0 { "" } else { " (rotated)" }
+        if info.origin[2] == 0.0 {
+            ""
+        } else {
+            " (rotated)"
+        }
     );
     println!(
         "cells:      free {} ({:.1} %), occupied {} ({:.1} %), unknown {} ({:.1} %)",

@@ -1,6 +1,7 @@
 //! Path planning on the inflated occupancy grid: the planning space, A* between two points and
 //! Dijkstra distance fields from one point.
 
+mod radix;
 mod search;
 mod space;
 

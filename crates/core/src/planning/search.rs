@@ -6,10 +6,9 @@
 //! Dijkstra field at the goal. A diagonal step is allowed only when both orthogonal neighbours
 //! it passes are passable, so a path never touches a blocked cell, not even at a corner.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use crate::grid::{GridGeometry, Point};
+
+use super::radix::MonotoneQueue;
 
 use super::space::{PlanError, PlanningSpace};
 
@@ -115,7 +114,7 @@ pub struct AStar {
     parent: Vec<u32>,
     closed: Vec<bool>,
     touched: Vec<usize>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    heap: MonotoneQueue,
 }
 
 impl AStar {
@@ -126,7 +125,7 @@ impl AStar {
             parent: vec![u32::MAX; cells],
             closed: vec![false; cells],
             touched: Vec::new(),
-            heap: BinaryHeap::new(),
+            heap: MonotoneQueue::default(),
         }
     }
 
@@ -143,7 +142,9 @@ impl AStar {
     /// The cheapest path between two passable cells.
     ///
     /// Returns `None` when they are not connected (checked first, in constant time, from the
-    /// space's region labels). Ties between equal-cost paths are broken deterministically.
+    /// space's region labels). Ties between equal-cost paths are broken deterministically (the
+    /// open list is a [`MonotoneQueue`](super::radix)-style FIFO set: exact and O(1) per
+    /// operation).
     ///
     /// # Complexity
     /// O(E log E) in the number of expanded cells, at most the size of the region.
@@ -160,8 +161,8 @@ impl AStar {
         let passable = space.passable();
         self.g[start] = 0;
         self.touched.push(start);
-        self.heap.push(Reverse((key(octile(w, start, goal), 0), start as u32)));
-        while let Some(Reverse((_, k))) = self.heap.pop() {
+        self.heap.push(octile(w, start, goal), start as u32);
+        while let Some((_, k)) = self.heap.pop() {
             let k = k as usize;
             if self.closed[k] {
                 continue;
@@ -189,7 +190,7 @@ impl AStar {
                     }
                     g[n] = ng;
                     parent[n] = k as u32;
-                    heap.push(Reverse((key(ng + octile(w, n, goal), ng), n as u32)));
+                    heap.push(ng + octile(w, n, goal), n as u32);
                 }
             });
         }
@@ -238,12 +239,6 @@ impl AStar {
             .ok_or(PlanError::Unreachable { start, goal })?;
         Ok(PlannedPath::new(space.geometry(), path, s.moved, g.moved))
     }
-}
-
-#[inline]
-fn key(f: u32, g: u32) -> u64 {
-    // Smaller f first; among equal f, larger g first (deeper nodes), which expands fewer cells.
-    (u64::from(f) << 32) | u64::from(u32::MAX - g)
 }
 
 /// A planned path in world terms.
@@ -301,10 +296,10 @@ impl DistanceField {
             let w = space.geometry().width();
             let table = moves(w);
             let passable = space.passable();
-            let mut heap = BinaryHeap::new();
+            let mut heap = MonotoneQueue::default();
             cost[source] = 0;
-            heap.push(Reverse((0u32, source as u32)));
-            while let Some(Reverse((c, k))) = heap.pop() {
+            heap.push(0, source as u32);
+            while let Some((c, k)) = heap.pop() {
                 let k = k as usize;
                 if c > cost[k] {
                     continue;
@@ -313,7 +308,7 @@ impl DistanceField {
                     let nc = c + step;
                     if nc < cost[nb] && nc <= max_cost {
                         cost[nb] = nc;
-                        heap.push(Reverse((nc, nb as u32)));
+                        heap.push(nc, nb as u32);
                     }
                 });
             }

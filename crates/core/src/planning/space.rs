@@ -97,7 +97,11 @@ impl PlanningSpace {
     /// # Panics
     /// If the mask length is not the number of cells.
     pub fn from_passable(geometry: GridGeometry, passable: Vec<bool>) -> Self {
-        assert_eq!(passable.len(), geometry.len(), "mask length must be width × height");
+        assert_eq!(
+            passable.len(),
+            geometry.len(),
+            "mask length must be width × height"
+        );
         Self::from_passable_inner(geometry, passable, 0.0)
     }
 

@@ -1,0 +1,4 @@
+//! End-to-end tests of the `person-search` binary (one test binary, a module per command).
+
+mod map;
+mod util;
