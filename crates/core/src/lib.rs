@@ -21,3 +21,4 @@
 
 pub mod grid;
 pub mod planning;
+pub mod tsp;
