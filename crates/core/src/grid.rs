@@ -116,7 +116,7 @@ impl Frame2 {
 }
 
 /// Errors building a grid.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq)]
 pub enum GridError {
     /// Width or height is zero or too large.
     #[error("grid size {width} x {height} is invalid (expected 1 to {max} cells on each side)")]

@@ -4,5 +4,6 @@
 //! and atomic output ([`atomic`]).
 
 pub mod atomic;
+pub mod bt_xml;
 pub mod image;
 pub mod map;

@@ -1,0 +1,619 @@
+//! The atomic actions of the person search (paper §IV-A, SPEC §4, SBT-MATH §5.2–5.4): wait at a
+//! place, search along a path, return to the help location.
+//!
+//! Each action carries two descriptions:
+//! - its **SBT tuple** (p_s, p_f, μ, ν), exactly as the paper defines it (faithful, including
+//!   the paper's approximations, which SBT-MATH §5 flags);
+//! - its **true time law** under the people model, as per-step success and failure
+//!   probabilities on the time grid t_k = kΔt ([`StepLaw`]), which the exact `schedule` engine
+//!   and Monte Carlo use.
+//!
+//! Conventions for the true laws (all in local time τ since the action started):
+//! - a wait succeeds with hazard μ_w and fails exactly at its timeout T′;
+//! - a search succeeds with hazard μ_k on [kΔt, (k+1)Δt) (left rectangle, partial last step
+//!   integrated exactly), fails by navigation with hazard v̄/l_fail, and fails when it arrives at
+//!   l/v̄ without having found anyone;
+//! - a return takes d/v̄, failing by navigation with hazard v̄/l_fail on the way;
+//! - an event inside (t_{k−1}, t_k] is reported at step k (the grid engines snap the *next*
+//!   action's start to t_k; SBT-MATH §4.4).
+
+use serde::{Deserialize, Serialize};
+
+use crate::grid::Point;
+
+/// What the actions need from a people model: the summed rate (people events per second) of the
+/// admissible cells whose centre lies within `radius` of a point. Unobserved cells count 0.
+pub trait RateField {
+    /// Σ λ over the admissible cells with centre within `radius` metres of `p`.
+    fn disc_rate(&self, p: Point, radius: f64) -> f64;
+}
+
+/// A uniform rate per square metre, for tests and examples (every cell of 1 m² within the disc
+/// counts, approximated by the disc area).
+#[derive(Debug, Clone, Copy)]
+pub struct UniformRate(pub f64);
+
+impl RateField for UniformRate {
+    fn disc_rate(&self, _p: Point, radius: f64) -> f64 {
+        self.0 * std::f64::consts::PI * radius * radius
+    }
+}
+
+/// Parameters of the actions (paper §V defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActionParams {
+    /// Detection radius r in metres (default: 2).
+    pub detection_radius: f64,
+    /// Confidence p′ of a wait (default: 0.9); must exceed 1 − e⁻¹ ≈ 0.632.
+    pub confidence: f64,
+    /// Time step Δt in seconds (default: 1).
+    pub dt: f64,
+    /// Mean distance between navigation failures l_fail in metres (default: 100).
+    pub l_fail: f64,
+    /// Average robot speed v̄ in m/s (default: 0.5).
+    pub speed: f64,
+    /// Look-ahead time t_max in seconds (default: 200); also the timeout of a wait where no one
+    /// is expected (μ_w = 0).
+    pub t_max: f64,
+}
+
+impl Default for ActionParams {
+    fn default() -> Self {
+        Self {
+            detection_radius: 2.0,
+            confidence: 0.9,
+            dt: 1.0,
+            l_fail: 100.0,
+            speed: 0.5,
+            t_max: 200.0,
+        }
+    }
+}
+
+impl ActionParams {
+    /// Checks every field; returns the name of the first invalid one with what was expected.
+    ///
+    /// # Errors
+    /// A message naming the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v} (expected a positive number)"))
+            }
+        };
+        pos("detection_radius", self.detection_radius)?;
+        pos("dt", self.dt)?;
+        pos("l_fail", self.l_fail)?;
+        pos("speed", self.speed)?;
+        pos("t_max", self.t_max)?;
+        let min_conf = 1.0 - (-1.0f64).exp();
+        if !(self.confidence > min_conf && self.confidence < 1.0) {
+            return Err(format!(
+                "confidence = {} (expected a number in ({min_conf:.4}, 1), paper §IV-A)",
+                self.confidence
+            ));
+        }
+        let k = self.t_max / self.dt;
+        if (k - k.round()).abs() > 1e-9 {
+            return Err(format!(
+                "t_max = {} is not a multiple of dt = {}",
+                self.t_max, self.dt
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of grid steps K = t_max/Δt.
+    pub fn steps(&self) -> usize {
+        (self.t_max / self.dt).round() as usize
+    }
+
+    /// Navigation failure hazard v̄/l_fail per second.
+    pub fn nav_hazard(&self) -> f64 {
+        self.speed / self.l_fail
+    }
+}
+
+/// An SBT tuple (p_s, p_f, μ, ν): probabilities of success and failure and the rates whose
+/// inverses are the mean times to succeed and to fail. A rate is `None` when its outcome cannot
+/// happen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tuple {
+    /// Probability of success.
+    pub p_success: f64,
+    /// Probability of failure (1 − p_success).
+    pub p_failure: f64,
+    /// Success rate μ (1/MTTS), `None` when p_success = 0.
+    pub mu: Option<f64>,
+    /// Failure rate ν (1/MTTF), `None` when p_failure = 0.
+    pub nu: Option<f64>,
+}
+
+/// The true law of an action on the time grid: `success[d]` and `failure[d]` are the
+/// probabilities that the action ends with that outcome in step d, i.e. in
+/// (t_{d−1}, t_d] of local time (`d = 0` is "at once"). The support ends where the action surely
+/// has ended, or at K = t_max/Δt, whichever is first (mass beyond K is dropped and reported by
+/// [`StepLaw::truncated`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepLaw {
+    /// Per-step success probabilities.
+    pub success: Vec<f64>,
+    /// Per-step failure probabilities.
+    pub failure: Vec<f64>,
+}
+
+impl StepLaw {
+    /// Probability mass beyond the last step (the action still running at the horizon).
+    pub fn truncated(&self) -> f64 {
+        (1.0 - self.success.iter().sum::<f64>() - self.failure.iter().sum::<f64>()).max(0.0)
+    }
+
+    /// Total success probability within the support.
+    pub fn p_success(&self) -> f64 {
+        self.success.iter().sum()
+    }
+}
+
+/// Wait W_i at place i (SPEC §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WaitAction {
+    /// Place index (0 = the help location).
+    pub place: usize,
+    /// Where the robot waits.
+    pub at: Point,
+    /// μ_w: summed admissible rate within r, per second.
+    pub mu_w: f64,
+    /// Timeout T′ = −ln(1 − p′)/μ_w in seconds (t_max when μ_w = 0).
+    pub timeout: f64,
+    /// Path distance from the place back to the help location, in metres.
+    pub return_distance: f64,
+}
+
+impl WaitAction {
+    /// The wait at `at` under `rates`.
+    pub fn new(
+        place: usize,
+        at: Point,
+        rates: &dyn RateField,
+        params: &ActionParams,
+        return_distance: f64,
+    ) -> Self {
+        let mu_w = rates.disc_rate(at, params.detection_radius).max(0.0);
+        let timeout = if mu_w > 0.0 {
+            -(1.0 - params.confidence).ln() / mu_w
+        } else {
+            params.t_max
+        };
+        Self {
+            place,
+            at,
+            mu_w,
+            timeout,
+            return_distance,
+        }
+    }
+
+    /// The paper's tuple (p′, 1 − p′, μ_w, 1/T′), or (0, 1, –, 1/t_max) when μ_w = 0.
+    pub fn tuple(&self, params: &ActionParams) -> Tuple {
+        if self.mu_w > 0.0 {
+            Tuple {
+                p_success: params.confidence,
+                p_failure: 1.0 - params.confidence,
+                mu: Some(self.mu_w),
+                nu: Some(1.0 / self.timeout),
+            }
+        } else {
+            Tuple {
+                p_success: 0.0,
+                p_failure: 1.0,
+                mu: None,
+                nu: Some(1.0 / self.timeout),
+            }
+        }
+    }
+
+    /// True law: hazard μ_w until T′, failure exactly at T′.
+    pub fn law(&self, params: &ActionParams) -> StepLaw {
+        let dt = params.dt;
+        let k_max = params.steps();
+        let end = self.timeout / dt;
+        // The step in which T′ falls: (t_{D−1}, t_D].
+        let d_end = (end - 1e-12).ceil().max(1.0) as usize;
+        let last = d_end.min(k_max);
+        let mut success = vec![0.0; last + 1];
+        let mut failure = vec![0.0; last + 1];
+        for (d, s) in success.iter_mut().enumerate().skip(1) {
+            let a = ((d - 1) as f64 * dt).min(self.timeout);
+            let b = (d as f64 * dt).min(self.timeout);
+            *s = (-self.mu_w * a).exp() - (-self.mu_w * b).exp();
+        }
+        if d_end <= k_max {
+            failure[d_end] = (-self.mu_w * self.timeout).exp();
+        }
+        StepLaw { success, failure }
+    }
+}
+
+/// Search S_{i→j} along a planned path (SPEC §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SearchAction {
+    /// Start place index.
+    pub from: usize,
+    /// End place index.
+    pub to: usize,
+    /// Path length l in metres.
+    pub length: f64,
+    /// Sample points x_k at arc length v̄·kΔt, k = 0..⌈l/(v̄Δt)⌉ (the last one is the path's end).
+    pub points: Vec<Point>,
+    /// μ_k: summed admissible rate within r of x_k, per second.
+    pub rates: Vec<f64>,
+    /// Expected path distance back to the help location from where a person is found, in metres
+    /// (Σ_k f_k d(x_k, P0) / Σ_k f_k; the end's distance when no one can be found).
+    pub return_distance: f64,
+}
+
+impl SearchAction {
+    /// The search along `polyline` (from place `from` to place `to`), with return distances
+    /// `dist_to_help(x)` for every sample point.
+    pub fn new(
+        from: usize,
+        to: usize,
+        polyline: &[Point],
+        rates: &dyn RateField,
+        params: &ActionParams,
+        dist_to_help: &dyn Fn(Point) -> f64,
+    ) -> Self {
+        let length = polyline_length(polyline);
+        let step = params.speed * params.dt;
+        let n = (length / step - 1e-9).ceil().max(0.0) as usize;
+        let points: Vec<Point> = (0..=n)
+            .map(|k| point_at(polyline, (k as f64 * step).min(length)))
+            .collect();
+        let rates: Vec<f64> = points
+            .iter()
+            .map(|&p| rates.disc_rate(p, params.detection_radius).max(0.0))
+            .collect();
+        let mut a = Self {
+            from,
+            to,
+            length,
+            points,
+            rates,
+            return_distance: 0.0,
+        };
+        let law = a.law_untruncated(params);
+        let mut num = 0.0;
+        let mut den = 0.0;
+        for (d, &f) in law.success.iter().enumerate().skip(1) {
+            // Found during step d, i.e. while driving from x_{d−1}: use x_{d−1}.
+            num += f * dist_to_help(a.points[d - 1]);
+            den += f;
+        }
+        a.return_distance = if den > 0.0 {
+            num / den
+        } else {
+            dist_to_help(*a.points.last().unwrap_or(&Point::default()))
+        };
+        a
+    }
+
+    /// Driving time l/v̄ in seconds.
+    pub fn duration(&self, params: &ActionParams) -> f64 {
+        self.length / params.speed
+    }
+
+    /// ν_sp = v̄/l + v̄/l_fail (the paper's failure rate; its inverse is the TSP cost).
+    pub fn nu(&self, params: &ActionParams) -> f64 {
+        params.speed / self.length + params.nav_hazard()
+    }
+
+    /// p_s,sp(τ) = 1 − exp(−∫₀^τ μ_sp), with μ_sp = μ_k on [t_k, t_{k+1}) (SBT-MATH §5.3).
+    pub fn p_found_by(&self, tau: f64, params: &ActionParams) -> f64 {
+        let dt = params.dt;
+        let mut integral = 0.0;
+        for (k, &mu) in self.rates.iter().enumerate() {
+            let a = k as f64 * dt;
+            if a >= tau {
+                break;
+            }
+            let b = ((k + 1) as f64 * dt).min(tau);
+            integral += mu * (b - a);
+        }
+        // Beyond the last sample point the rate of the end point holds.
+        let covered = self.rates.len() as f64 * dt;
+        if tau > covered {
+            integral += self.rates.last().copied().unwrap_or(0.0) * (tau - covered);
+        }
+        1.0 - (-integral).exp()
+    }
+
+    /// μ_sp,tot⁻¹ = min over k with μ_k > 0 of (kΔt − ln(1 − p′)/μ_k), or `None` when no rate.
+    pub fn mean_time_to_find(&self, params: &ActionParams) -> Option<f64> {
+        let c = -(1.0 - params.confidence).ln();
+        self.rates
+            .iter()
+            .enumerate()
+            .filter(|&(_, &mu)| mu > 0.0)
+            .map(|(k, &mu)| k as f64 * params.dt + c / mu)
+            .min_by(f64::total_cmp)
+    }
+
+    /// The paper's tuple (p_s,sp(1/ν_sp), 1 − p_s,sp(1/ν_sp), μ_sp,tot, ν_sp).
+    pub fn tuple(&self, params: &ActionParams) -> Tuple {
+        let nu = self.nu(params);
+        let p = self.p_found_by(1.0 / nu, params);
+        Tuple {
+            p_success: p,
+            p_failure: 1.0 - p,
+            mu: if p > 0.0 {
+                self.mean_time_to_find(params).map(|t| 1.0 / t)
+            } else {
+                None
+            },
+            nu: (p < 1.0).then_some(nu),
+        }
+    }
+
+    /// The paper's validity bound exp(−l/(l_fail + l)) on p_s,sp(1/ν_sp) (SBT-MATH §5.3; it is
+    /// p_s + p_f ≤ 1 just before 1/ν_sp).
+    pub fn validity_bound(&self, params: &ActionParams) -> f64 {
+        (-self.length / (params.l_fail + self.length)).exp()
+    }
+
+    /// Whether the paper's validity condition holds.
+    pub fn is_valid(&self, params: &ActionParams) -> bool {
+        self.tuple(params).p_success <= self.validity_bound(params)
+    }
+
+    /// True law, truncated at K = t_max/Δt.
+    pub fn law(&self, params: &ActionParams) -> StepLaw {
+        let mut law = self.law_untruncated(params);
+        let k = params.steps();
+        law.success.truncate(k + 1);
+        law.failure.truncate(k + 1);
+        law
+    }
+
+    /// True law over the whole drive: competing hazards μ_k (finding) and v̄/l_fail (navigation)
+    /// per step; what survives to l/v̄ fails on arrival.
+    fn law_untruncated(&self, params: &ActionParams) -> StepLaw {
+        let dt = params.dt;
+        let h = params.nav_hazard();
+        let duration = self.duration(params);
+        let d_end = (duration / dt - 1e-12).ceil().max(1.0) as usize;
+        let mut success = vec![0.0; d_end + 1];
+        let mut failure = vec![0.0; d_end + 1];
+        let mut alive = 1.0;
+        for d in 1..=d_end {
+            let a = (d - 1) as f64 * dt;
+            let b = (d as f64 * dt).min(duration);
+            let len = b - a;
+            let mu = self.rates.get(d - 1).copied().unwrap_or(0.0);
+            let total = mu + h;
+            let ends = alive * (1.0 - (-total * len).exp());
+            if total > 0.0 {
+                success[d] = ends * mu / total;
+                failure[d] = ends * h / total;
+            }
+            alive -= ends;
+        }
+        failure[d_end] += alive.max(0.0);
+        StepLaw { success, failure }
+    }
+}
+
+/// Return R to the help location over `distance` metres (the paper's "Move to P0", SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReturnAction {
+    /// Path distance in metres.
+    pub distance: f64,
+}
+
+impl ReturnAction {
+    /// Whether the return takes no time (found at the help location).
+    pub fn is_instant(&self) -> bool {
+        self.distance <= 0.0
+    }
+
+    /// The tuple (e^{−l/l_fail}, 1 − e^{−l/l_fail}, v̄/l, v̄/l_fail); (1, 0, –, –) for l = 0.
+    pub fn tuple(&self, params: &ActionParams) -> Tuple {
+        if self.is_instant() {
+            return Tuple {
+                p_success: 1.0,
+                p_failure: 0.0,
+                mu: None,
+                nu: None,
+            };
+        }
+        let p = (-self.distance / params.l_fail).exp();
+        Tuple {
+            p_success: p,
+            p_failure: 1.0 - p,
+            mu: Some(params.speed / self.distance),
+            nu: Some(params.nav_hazard()),
+        }
+    }
+
+    /// True law: navigation hazard until d/v̄, success at d/v̄.
+    pub fn law(&self, params: &ActionParams) -> StepLaw {
+        if self.is_instant() {
+            return StepLaw {
+                success: vec![1.0],
+                failure: vec![0.0],
+            };
+        }
+        let dt = params.dt;
+        let h = params.nav_hazard();
+        let duration = self.distance / params.speed;
+        let d_end = (duration / dt - 1e-12).ceil().max(1.0) as usize;
+        let last = d_end.min(params.steps());
+        let mut success = vec![0.0; last + 1];
+        let mut failure = vec![0.0; last + 1];
+        for (d, f) in failure.iter_mut().enumerate().skip(1) {
+            let a = (d - 1) as f64 * dt;
+            let b = (d as f64 * dt).min(duration);
+            *f = (-h * a).exp() - (-h * b).exp();
+        }
+        if d_end == last {
+            success[d_end] = (-h * duration).exp();
+        }
+        StepLaw { success, failure }
+    }
+}
+
+/// Length of a polyline in metres.
+pub fn polyline_length(points: &[Point]) -> f64 {
+    points.windows(2).map(|w| w[0].distance(w[1])).sum()
+}
+
+/// The point at arc length `s` along a polyline (clamped to its ends).
+pub fn point_at(points: &[Point], s: f64) -> Point {
+    let Some(&first) = points.first() else {
+        return Point::default();
+    };
+    let mut left = s.max(0.0);
+    for w in points.windows(2) {
+        let seg = w[0].distance(w[1]);
+        if left <= seg {
+            return if seg > 0.0 {
+                w[0].lerp(w[1], left / seg)
+            } else {
+                w[0]
+            };
+        }
+        left -= seg;
+    }
+    *points.last().unwrap_or(&first)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rate field that is constant along any path (for the SBT-MATH examples).
+    struct Const(f64);
+    impl RateField for Const {
+        fn disc_rate(&self, _p: Point, _r: f64) -> f64 {
+            self.0
+        }
+    }
+
+    fn straight(l: f64) -> Vec<Point> {
+        vec![Point::new(0.0, 0.0), Point::new(l, 0.0)]
+    }
+
+    #[test]
+    fn wait_example_of_sbt_math() {
+        // μ_w = 0.02 s⁻¹ gives T′ = 115.129 s and ν_w = 8.6859e-3 (SBT-MATH §5.2).
+        let p = ActionParams::default();
+        let w = WaitAction::new(0, Point::default(), &Const(0.02), &p, 0.0);
+        assert!((w.timeout - 115.129_254_649_702_28).abs() < 1e-9);
+        let t = w.tuple(&p);
+        assert_eq!((t.p_success, t.mu), (0.9, Some(0.02)));
+        assert!((t.nu.unwrap() - 8.6859e-3).abs() < 1e-7);
+        // True law: p′ success by T′, then failure at step ⌈T′⌉ = 116; sums to 1.
+        let law = w.law(&p);
+        assert_eq!(law.failure.len(), 117);
+        assert!((law.p_success() - 0.9).abs() < 1e-12);
+        assert!((law.failure[116] - 0.1).abs() < 1e-12);
+        assert!(law.truncated() < 1e-12);
+    }
+
+    #[test]
+    fn wait_without_people_times_out_at_t_max() {
+        let p = ActionParams::default();
+        let w = WaitAction::new(0, Point::default(), &Const(0.0), &p, 3.0);
+        assert_eq!(w.timeout, 200.0);
+        let t = w.tuple(&p);
+        assert_eq!((t.p_success, t.p_failure, t.mu), (0.0, 1.0, None));
+        assert!((t.nu.unwrap() - 1.0 / 200.0).abs() < 1e-15);
+        let law = w.law(&p);
+        assert_eq!(law.failure[200], 1.0);
+    }
+
+    #[test]
+    fn search_example_of_sbt_math() {
+        // l = 20 m, v̄ = 0.5, l_fail = 100, μ_k ≡ 0.01: 1/ν_sp = 33.33 s, p_s = 0.28347,
+        // bound 0.84648, μ_tot⁻¹ = 230.26 s (SBT-MATH §5.3).
+        let p = ActionParams::default();
+        let s = SearchAction::new(0, 1, &straight(20.0), &Const(0.01), &p, &|_| 0.0);
+        assert_eq!(s.points.len(), 41);
+        assert!((1.0 / s.nu(&p) - 33.333_333_333).abs() < 1e-6);
+        let t = s.tuple(&p);
+        assert!((t.p_success - 0.283_468_689).abs() < 1e-6, "{}", t.p_success);
+        assert!((s.validity_bound(&p) - 0.846_481_724_9).abs() < 1e-9);
+        assert!(s.is_valid(&p));
+        assert!((1.0 / t.mu.unwrap() - 230.258_509_3).abs() < 1e-6);
+        // True law: duration 40 s, sums to one; success = μ/(μ+h) of the ended mass.
+        let law = s.law(&p);
+        assert_eq!(law.success.len(), 41);
+        let total: f64 = law.p_success() + law.failure.iter().sum::<f64>();
+        assert!((total - 1.0).abs() < 1e-12);
+        let h = 0.005;
+        let expect = 0.01 / (0.01 + h) * (1.0 - (-(0.01 + h) * 40.0f64).exp());
+        assert!((law.p_success() - expect).abs() < 1e-12);
+    }
+
+    #[test]
+    fn validity_violation_is_detected() {
+        // A very busy short path: finding is nearly certain before 1/ν_sp.
+        let p = ActionParams::default();
+        let s = SearchAction::new(0, 1, &straight(10.0), &Const(1.0), &p, &|_| 0.0);
+        assert!(!s.is_valid(&p));
+    }
+
+    #[test]
+    fn search_return_distance_weights_where_people_are_found() {
+        let p = ActionParams::default();
+        // Return distance = distance back along the path to x = 0.
+        let s = SearchAction::new(0, 1, &straight(10.0), &Const(0.1), &p, &|q: Point| q.x);
+        // Early finds dominate with this rate: the expected distance is well below 5 m.
+        assert!(s.return_distance > 0.5 && s.return_distance < 4.0, "{}", s.return_distance);
+        let none = SearchAction::new(0, 1, &straight(10.0), &Const(0.0), &p, &|q: Point| q.x);
+        assert_eq!(none.return_distance, 10.0);
+        assert_eq!(none.tuple(&p).mu, None);
+    }
+
+    #[test]
+    fn return_tuple_and_law() {
+        let p = ActionParams::default();
+        let r = ReturnAction { distance: 10.0 };
+        let t = r.tuple(&p);
+        assert!((t.p_success - (-0.1f64).exp()).abs() < 1e-15);
+        assert_eq!(t.mu, Some(0.05));
+        assert_eq!(t.nu, Some(0.005));
+        let law = r.law(&p);
+        assert_eq!(law.success.len(), 21);
+        assert!((law.success[20] - (-0.1f64).exp()).abs() < 1e-15);
+        assert!((law.p_success() + law.failure.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let z = ReturnAction { distance: 0.0 };
+        assert!(z.is_instant());
+        assert_eq!(z.law(&p).success, vec![1.0]);
+    }
+
+    #[test]
+    fn params_validation() {
+        assert!(ActionParams::default().validate().is_ok());
+        let bad = ActionParams {
+            confidence: 0.5,
+            ..ActionParams::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("confidence"));
+        let bad = ActionParams {
+            t_max: 200.5,
+            ..ActionParams::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("multiple"));
+    }
+
+    #[test]
+    fn polyline_sampling() {
+        let pl = vec![Point::new(0.0, 0.0), Point::new(3.0, 0.0), Point::new(3.0, 4.0)];
+        assert_eq!(polyline_length(&pl), 7.0);
+        assert_eq!(point_at(&pl, 5.0), Point::new(3.0, 2.0));
+        assert_eq!(point_at(&pl, 9.0), Point::new(3.0, 4.0));
+    }
+}
