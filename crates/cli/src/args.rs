@@ -19,6 +19,14 @@ pub enum Command {
     /// Inspect ROS map_server maps.
     #[command(subcommand)]
     Map(MapCommand),
+    /// Learn the people occurrence model from robot logs (or a fixed sensor's tracks).
+    Learn(crate::commands::learn::LearnArgs),
+    /// Import a public dataset: ETH/UCY or Edinburgh tracks, or the ATC rate grid.
+    #[command(subcommand)]
+    Import(crate::commands::import::ImportCommand),
+    /// Inspect a people model: info, query a point, render a heat map.
+    #[command(subcommand)]
+    Model(crate::commands::model::ModelCommand),
 }
 
 /// `person-search map ...`

@@ -1,4 +1,5 @@
 //! End-to-end tests of the `person-search` binary (one test binary, a module per command).
 
 mod map;
+mod model_commands;
 mod util;

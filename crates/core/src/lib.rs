@@ -3,6 +3,8 @@
 //! The domain logic of person-search, free of files and command lines:
 //!
 //! - [`grid`]: occupancy grids and the transform between grid cells and the world frame;
+//! - [`model`]: the people occurrence model (Gamma–Poisson rates per cell and time bin) and
+//!   learning it from robot logs or fixed sensors;
 //! - [`planning`]: the inflated planning space, A* paths and Dijkstra distance fields.
 //!
 //! ```
@@ -21,5 +23,6 @@
 
 pub mod actions;
 pub mod grid;
+pub mod model;
 pub mod planning;
 pub mod tsp;

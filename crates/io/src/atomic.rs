@@ -25,6 +25,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .tempfile_in(dir)
         .map_err(with_name)?;
     tmp.write_all(bytes).map_err(with_name)?;
+    // Temporary files are private (0600); outputs are ordinary files.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(with_name)?;
+    }
     tmp.as_file().sync_all().map_err(with_name)?;
     tmp.persist(path).map_err(|e| with_name(e.error))?;
     Ok(())

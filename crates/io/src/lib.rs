@@ -1,9 +1,13 @@
 //! # person-search-io
 //!
 //! File formats of person-search: ROS `map_server` maps ([`map`]), image decoding ([`image`])
-//! and atomic output ([`atomic`]).
+//! and atomic output ([`atomic`]); robot logs as CSV ([`logs`]), dataset importers ([`import`])
+//! and the people model file ([`model_file`]).
 
 pub mod atomic;
 pub mod bt_xml;
 pub mod image;
+pub mod import;
+pub mod logs;
 pub mod map;
+pub mod model_file;

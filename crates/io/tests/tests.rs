@@ -1,4 +1,7 @@
 //! Integration tests of the file formats (one test binary).
 
+mod datasets;
+mod logs;
 mod map;
+mod model_file;
 mod util;

@@ -1,3 +1,9 @@
 //! # person-search-report
 //!
 //! Pictures and pages of person-search: SVG maps, heat maps and plots, and the HTML report.
+//!
+//! - [`svg`]: a tiny deterministic SVG builder;
+//! - [`heatmap`]: rate heat maps of the people model over an occupancy map.
+
+pub mod heatmap;
+pub mod svg;

@@ -1,6 +1,9 @@
 //! One module per subcommand: load inputs (io), run the library (core), write outputs.
 
+pub mod import;
+pub mod learn;
 mod map;
+pub mod model;
 
 use anyhow::Result;
 
@@ -10,5 +13,10 @@ use crate::args::{Cli, Command, MapCommand};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Map(MapCommand::Info(a)) => map::info(&a),
+        Command::Learn(a) => learn::run(&a),
+        Command::Import(c) => import::run(&c),
+        Command::Model(model::ModelCommand::Info(a)) => model::info(&a),
+        Command::Model(model::ModelCommand::Query(a)) => model::query(&a),
+        Command::Model(model::ModelCommand::Render(a)) => model::render(&a),
     }
 }

@@ -1,0 +1,297 @@
+//! `person-search learn`: the people occurrence model from a robot's logs or a fixed sensor's
+//! tracks (SPEC §3).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use person_search_core::grid::{GridGeometry, Point};
+use person_search_core::model::{
+    LearnParams, LearnStats, ModelParams, PeopleModel, TrackPoint, free_cells, grid_over_tracks,
+    learn_from_robot, learn_static,
+};
+use person_search_io::logs::{read_poses, read_tracks};
+use person_search_io::map::load_map;
+use person_search_io::model_file::{ModelMeta, write_model};
+use serde::Serialize;
+
+use crate::output::json_text;
+
+/// `person-search learn`
+#[derive(Debug, Args)]
+#[command(group = clap::ArgGroup::new("observer").required(true).args(["poses", "static_observer"]))]
+pub struct LearnArgs {
+    /// The map_server YAML file (the model's grid covers it, aligned with its origin). Required
+    /// with --poses; with --static and no map the grid covers the tracks' bounding box.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// People tracks CSV `t,track_id,x,y` (map frame, seconds, sorted by time).
+    #[arg(long)]
+    pub tracks: PathBuf,
+    /// Robot poses CSV `t,x,y[,yaw]` (sorted by time).
+    #[arg(long)]
+    pub poses: Option<PathBuf>,
+    /// A fixed observer (camera): every free cell is observed from the first to the last track
+    /// point.
+    #[arg(long = "static", id = "static_observer")]
+    pub static_observer: bool,
+    /// The model file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Cell side in metres.
+    #[arg(long, default_value_t = 1.0)]
+    pub cell_size: f64,
+    /// Time bin length in seconds.
+    #[arg(long, default_value_t = 3600.0)]
+    pub bin_length: f64,
+    /// Period of the time bins in seconds (86400: bins are times of day).
+    #[arg(long, default_value_t = 86_400.0)]
+    pub period: f64,
+    /// Training range in metres (cells and tracks this close to the robot are observed).
+    #[arg(long, default_value_t = 5.0)]
+    pub range: f64,
+    /// Variance above which a cell counts as unobserved (default 1/60²: about a minute of
+    /// observation).
+    #[arg(long, default_value_t = person_search_core::model::DEFAULT_MAX_VARIANCE)]
+    pub max_variance: f64,
+    /// Observation step Δσ in seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub step: f64,
+    /// Longest pose gap in seconds over which the pose is interpolated.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_pose_gap: f64,
+    /// Minimum observed duration of a track in seconds.
+    #[arg(long, default_value_t = 3.0)]
+    pub min_track_duration: f64,
+    /// Track segments end after the person moved this many metres.
+    #[arg(long, default_value_t = 1.0)]
+    pub segment_distance: f64,
+    /// Track segments end after this many seconds.
+    #[arg(long, default_value_t = 20.0)]
+    pub segment_duration: f64,
+    /// Time of day of the logs' t = 0 when they hold time since a start: seconds, HH:MM or
+    /// HH:MM:SS (default 0: t is seconds since midnight or Unix time, UTC).
+    #[arg(long, default_value = "0")]
+    pub start_time: String,
+    /// Prior shape α0.
+    #[arg(long, default_value_t = 1.0)]
+    pub prior_alpha: f64,
+    /// Prior rate β0 in seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub prior_beta: f64,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses seconds (`3600`, `-5.5`) or a time of day `HH:MM[:SS]`.
+pub fn parse_time_of_day(text: &str) -> Result<f64> {
+    let t = text.trim();
+    if let Ok(v) = t.parse::<f64>()
+        && v.is_finite()
+    {
+        return Ok(v);
+    }
+    let parts: Vec<&str> = t.split(':').collect();
+    let parsed: Option<Vec<u32>> = parts.iter().map(|p| p.parse::<u32>().ok()).collect();
+    match (parts.len(), parsed.as_deref()) {
+        (2, Some(&[h, m])) if h < 24 && m < 60 => Ok(f64::from(h * 3600 + m * 60)),
+        (3, Some(&[h, m, s])) if h < 24 && m < 60 && s < 60 => Ok(f64::from(h * 3600 + m * 60 + s)),
+        _ => bail!("{text:?} is not a time (expected seconds or HH:MM[:SS], e.g. 13:30)"),
+    }
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    schema: &'static str,
+    out: String,
+    observer: &'static str,
+    grid: [usize; 2],
+    cell_size: f64,
+    bins: usize,
+    observed_cells_per_bin: Vec<usize>,
+    max_rate: f64,
+    stats: &'a LearnStats,
+}
+
+/// Runs `learn`.
+pub fn run(a: &LearnArgs) -> Result<()> {
+    let params = ModelParams {
+        cell_size: a.cell_size,
+        bin_length: a.bin_length,
+        period: a.period,
+        alpha0: a.prior_alpha,
+        beta0: a.prior_beta,
+        max_variance: a.max_variance,
+    };
+    params.validate().context("invalid model option")?;
+    let learn = LearnParams {
+        step: a.step,
+        training_range: a.range,
+        max_pose_gap: a.max_pose_gap,
+        min_track_duration: a.min_track_duration,
+        segment_distance: a.segment_distance,
+        segment_duration: a.segment_duration,
+        time_offset: parse_time_of_day(&a.start_time).context("--start-time")?,
+    };
+    learn.validate().context("invalid learning option")?;
+    let tracks = read_tracks(&a.tracks)?;
+    let map = a.map.as_deref().map(load_map).transpose()?;
+    let (mut model, free) = match &map {
+        Some(m) => {
+            let model = PeopleModel::over_map(&m.grid, &params)?;
+            let free = free_cells(&m.grid, model.geometry());
+            (model, free)
+        }
+        None if a.poses.is_some() => bail!("--map is required with --poses"),
+        None => {
+            let g = grid_over_tracks(&tracks, a.cell_size)?;
+            (PeopleModel::new(g, &params)?, vec![true; g.len()])
+        }
+    };
+    check_overlap(&a.tracks, &tracks, model.geometry())?;
+    let (stats, observer) = if let Some(poses_path) = &a.poses {
+        let poses = read_poses(poses_path)?;
+        let bar = progress_bar("learning");
+        let stats = learn_from_robot(&mut model, &free, &poses, &tracks, &learn, &mut |d, t| {
+            bar.set_length(t);
+            bar.set_position(d);
+        })
+        .with_context(|| format!("{}", poses_path.display()))?;
+        bar.finish_and_clear();
+        (stats, "robot")
+    } else {
+        let stats = learn_static(&mut model, &free, &tracks, None, &learn)
+            .with_context(|| format!("{}", a.tracks.display()))?;
+        (stats, "static")
+    };
+    let source = match (&a.poses, &a.map) {
+        (Some(p), _) => format!(
+            "learn: robot logs {} and {}",
+            file_name(p),
+            file_name(&a.tracks)
+        ),
+        (None, Some(_)) => format!("learn: static observer, {}", file_name(&a.tracks)),
+        (None, None) => format!(
+            "learn: static observer, {} (grid over the tracks' bounding box)",
+            file_name(&a.tracks)
+        ),
+    };
+    let meta = ModelMeta {
+        source,
+        learning: Some(learn),
+    };
+    write_model(&a.out, &model, &meta)?;
+    let bins = model.bins().count();
+    let summary = Summary {
+        schema: "person-search/learn-summary/1",
+        out: a.out.display().to_string(),
+        observer,
+        grid: [model.geometry().width(), model.geometry().height()],
+        cell_size: a.cell_size,
+        bins,
+        observed_cells_per_bin: (0..bins).map(|b| model.observed_count(b)).collect(),
+        max_rate: (0..bins)
+            .flat_map(|b| model.rate_field(b).rates().to_vec())
+            .fold(0.0, f64::max),
+        stats: &stats,
+    };
+    if a.json {
+        print!("{}", json_text(&summary)?);
+    } else {
+        let s = &stats;
+        println!("wrote {}", summary.out);
+        println!(
+            "grid:    {} x {} cells of {} m, {} bins of {} s",
+            summary.grid[0], summary.grid[1], a.cell_size, bins, a.bin_length
+        );
+        println!(
+            "steps:   {} ({} observing, {} in pose gaps), {:.0} cell-seconds observed",
+            s.steps, s.observed_steps, s.gap_steps, s.cell_seconds
+        );
+        println!(
+            "tracks:  {} points, {} tracks: {} kept, {} shorter than {} s",
+            s.tracks.points,
+            s.tracks.tracks,
+            s.tracks.kept,
+            s.tracks.short,
+            learn.min_track_duration
+        );
+        println!(
+            "events:  {} segments: {} counted, {} in unobserved cells, {} outside the grid",
+            s.tracks.events, s.counted_events, s.unobserved_events, s.outside_events
+        );
+        let busiest = summary
+            .observed_cells_per_bin
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(0);
+        println!(
+            "model:   up to {busiest} observed cells per bin, largest rate {:.3e} /s",
+            summary.max_rate
+        );
+    }
+    if stats.outside_points > 0 {
+        eprintln!(
+            "warning: {} of {} track points lie outside the model grid and were ignored",
+            stats.outside_points, stats.tracks.points
+        );
+    }
+    Ok(())
+}
+
+/// A progress bar on stderr; indicatif draws nothing when stderr is not a terminal.
+fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({eta} left)")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(what);
+    bar
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// Refuses tracks that miss the grid entirely (wrong frame or units).
+fn check_overlap(file: &Path, tracks: &[TrackPoint], g: &GridGeometry) -> Result<()> {
+    if tracks
+        .iter()
+        .all(|p| g.index_of(Point::new(p.x, p.y)).is_none())
+    {
+        let (lo, hi) = g.world_bounds();
+        bail!(
+            "{}: no track point lies on the map (map x {:.2} … {:.2}, y {:.2} … {:.2} m): \
+             are the tracks in the map frame, in metres?",
+            file.display(),
+            lo.x,
+            hi.x,
+            lo.y,
+            hi.y
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_of_day() {
+        assert_eq!(parse_time_of_day("0").unwrap(), 0.0);
+        assert_eq!(parse_time_of_day("13:30").unwrap(), 48_600.0);
+        assert_eq!(parse_time_of_day("07:05:09").unwrap(), 25_509.0);
+        assert_eq!(parse_time_of_day("-5.5").unwrap(), -5.5);
+        assert!(parse_time_of_day("25:00").is_err());
+        assert!(parse_time_of_day("nan").is_err());
+        assert!(parse_time_of_day("12:xx").is_err());
+    }
+}

@@ -1,0 +1,354 @@
+//! `person-search model info|query|render`: inspect a people model file.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use person_search_core::grid::Point;
+use person_search_core::model::PeopleModel;
+use person_search_io::atomic::write_atomic;
+use person_search_io::map::load_map;
+use person_search_io::model_file::{MODEL_SCHEMA, read_model};
+use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
+use serde::Serialize;
+
+use crate::commands::learn::parse_time_of_day;
+use crate::output::json_text;
+
+/// `person-search model ...`
+#[derive(Debug, Subcommand)]
+pub enum ModelCommand {
+    /// Grid, bins, prior and per-bin summary of a model file.
+    Info(ModelInfoArgs),
+    /// Rate, variance, α and β of the cell at a point, as JSON.
+    Query(ModelQueryArgs),
+    /// An SVG heat map of one bin's rates over the map.
+    Render(ModelRenderArgs),
+}
+
+/// Which time bin: `--time HH:MM` or `--bin K`.
+#[derive(Debug, Args)]
+#[group(multiple = false)]
+pub struct BinChoice {
+    /// Time of day (HH:MM or HH:MM:SS, or seconds within the period); its bin is used.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Time bin index.
+    #[arg(long)]
+    pub bin: Option<usize>,
+}
+
+impl BinChoice {
+    fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
+        let n = model.bins().count();
+        match (&self.time, self.bin) {
+            (Some(t), _) => Ok(Some(model.bin_of(parse_time_of_day(t)?))),
+            (None, Some(k)) if k < n => Ok(Some(k)),
+            (None, Some(k)) => bail!(
+                "--bin {k} is out of range (the model has bins 0 to {})",
+                n - 1
+            ),
+            (None, None) => Ok(None),
+        }
+    }
+}
+
+/// `person-search model info`
+#[derive(Debug, Args)]
+pub struct ModelInfoArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `person-search model query`
+#[derive(Debug, Args)]
+pub struct ModelQueryArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// The point `X,Y` in metres (map frame).
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: String,
+    /// The bin (default: every bin, as a list).
+    #[command(flatten)]
+    pub when: BinChoice,
+}
+
+/// `person-search model render`
+#[derive(Debug, Args)]
+pub struct ModelRenderArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// The map_server YAML file to draw under the rates.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// The bin (default: the bin with the most observed cells, the earliest on ties).
+    #[command(flatten)]
+    pub when: BinChoice,
+    /// The SVG file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct BinInfo {
+    bin: usize,
+    start: String,
+    observed_cells: usize,
+    observed_cell_seconds: f64,
+    max_rate: f64,
+    mean_observed_rate: f64,
+}
+
+#[derive(Serialize)]
+struct Info {
+    schema: &'static str,
+    model_schema: &'static str,
+    file: String,
+    source: String,
+    width: usize,
+    height: usize,
+    cell_size: f64,
+    origin: [f64; 3],
+    bins: usize,
+    bin_length: f64,
+    period: f64,
+    prior_alpha: f64,
+    prior_beta: f64,
+    max_variance: f64,
+    per_bin: Vec<BinInfo>,
+}
+
+/// `HH:MM` of a time within the period (or seconds when the period is not a day).
+fn clock(model: &PeopleModel, seconds: f64) -> String {
+    if model.bins().period() == 86_400.0 {
+        let s = seconds.round() as u64;
+        format!("{:02}:{:02}", s / 3600, (s % 3600) / 60)
+    } else {
+        format!("{seconds} s")
+    }
+}
+
+/// Runs `model info`.
+pub fn info(a: &ModelInfoArgs) -> Result<()> {
+    let (model, meta) = read_model(&a.model)?;
+    let g = model.geometry();
+    let b = model.bins();
+    let per_bin = (0..b.count())
+        .map(|k| {
+            let field = model.rate_field(k);
+            let observed = model.observed_count(k);
+            let sum: f64 = field.rates().iter().sum();
+            BinInfo {
+                bin: k,
+                start: clock(&model, b.bin_start(k)),
+                observed_cells: observed,
+                observed_cell_seconds: (0..g.len()).map(|c| model.observed_seconds(c, k)).sum(),
+                max_rate: field.rates().iter().copied().fold(0.0, f64::max),
+                mean_observed_rate: if observed > 0 {
+                    sum / observed as f64
+                } else {
+                    0.0
+                },
+            }
+        })
+        .collect();
+    let info = Info {
+        schema: "person-search/model-info/1",
+        model_schema: MODEL_SCHEMA,
+        file: a.model.display().to_string(),
+        source: meta.source,
+        width: g.width(),
+        height: g.height(),
+        cell_size: g.resolution(),
+        origin: g.origin(),
+        bins: b.count(),
+        bin_length: b.bin_length(),
+        period: b.period(),
+        prior_alpha: model.params().alpha0,
+        prior_beta: model.params().beta0,
+        max_variance: model.params().max_variance,
+        per_bin,
+    };
+    if a.json {
+        print!("{}", json_text(&info)?);
+        return Ok(());
+    }
+    println!("model:    {} ({})", info.file, info.model_schema);
+    if !info.source.is_empty() {
+        println!("source:   {}", info.source);
+    }
+    println!(
+        "grid:     {} x {} cells of {} m, origin [{}, {}, {}]",
+        info.width, info.height, info.cell_size, info.origin[0], info.origin[1], info.origin[2]
+    );
+    println!(
+        "time:     {} bins of {} s in a period of {} s",
+        info.bins, info.bin_length, info.period
+    );
+    println!(
+        "prior:    Gamma({}, {}); unobserved above variance {:.3e}",
+        info.prior_alpha, info.prior_beta, info.max_variance
+    );
+    println!("bin  start     observed cells  observed h  max rate /h  mean rate /h");
+    for p in &info.per_bin {
+        if p.observed_cell_seconds == 0.0 {
+            continue;
+        }
+        println!(
+            "{:>3}  {:<8}  {:>14}  {:>10.1}  {:>11.3}  {:>12.3}",
+            p.bin,
+            p.start,
+            p.observed_cells,
+            p.observed_cell_seconds / 3600.0,
+            p.max_rate * 3600.0,
+            p.mean_observed_rate * 3600.0
+        );
+    }
+    let empty = info
+        .per_bin
+        .iter()
+        .filter(|p| p.observed_cell_seconds == 0.0)
+        .count();
+    if empty > 0 {
+        println!("({empty} bins without any observation are not listed)");
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct Query {
+    bin: usize,
+    bin_start: String,
+    rate: f64,
+    variance: f64,
+    alpha: f64,
+    beta: f64,
+    observed_seconds: f64,
+    observed: bool,
+    admissible_rate: f64,
+}
+
+#[derive(Serialize)]
+struct CellRef {
+    index: usize,
+    i: usize,
+    j: usize,
+    centre: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct QueryOut {
+    schema: &'static str,
+    x: f64,
+    y: f64,
+    cell: CellRef,
+    #[serde(flatten)]
+    one: Option<Query>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bins: Option<Vec<Query>>,
+}
+
+fn parse_point(text: &str) -> Result<Point> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if let [x, y] = parts[..]
+        && let (Ok(x), Ok(y)) = (x.parse::<f64>(), y.parse::<f64>())
+        && x.is_finite()
+        && y.is_finite()
+    {
+        return Ok(Point::new(x, y));
+    }
+    bail!("--at {text:?} is not a point (expected X,Y in metres, e.g. --at 12.5,3)")
+}
+
+/// Runs `model query`.
+pub fn query(a: &ModelQueryArgs) -> Result<()> {
+    let (model, _) = read_model(&a.model)?;
+    let p = parse_point(&a.at)?;
+    let g = model.geometry();
+    let Some((i, j)) = g.cell_of(p) else {
+        let (lo, hi) = g.world_bounds();
+        bail!(
+            "--at {p} lies outside the model's grid (x {:.2} … {:.2}, y {:.2} … {:.2} m)",
+            lo.x,
+            hi.x,
+            lo.y,
+            hi.y
+        );
+    };
+    let cell = g.index(i, j);
+    let q = |bin: usize| {
+        let post = model.posterior(cell, bin);
+        Query {
+            bin,
+            bin_start: clock(&model, model.bins().bin_start(bin)),
+            rate: post.rate,
+            variance: post.variance,
+            alpha: post.alpha,
+            beta: post.beta,
+            observed_seconds: post.observed_seconds,
+            observed: post.observed,
+            admissible_rate: model.admissible_rate(cell, bin),
+        }
+    };
+    let c = g.cell_centre(i, j);
+    let (one, bins) = match a.when.resolve(&model)? {
+        Some(bin) => (Some(q(bin)), None),
+        None => (None, Some((0..model.bins().count()).map(q).collect())),
+    };
+    let out = QueryOut {
+        schema: "person-search/model-query/1",
+        x: p.x,
+        y: p.y,
+        cell: CellRef {
+            index: cell,
+            i,
+            j,
+            centre: [c.x, c.y],
+        },
+        one,
+        bins,
+    };
+    print!("{}", json_text(&out)?);
+    Ok(())
+}
+
+/// Runs `model render`.
+pub fn render(a: &ModelRenderArgs) -> Result<()> {
+    let (model, _) = read_model(&a.model)?;
+    let map = a.map.as_deref().map(load_map).transpose()?;
+    let bin = match a.when.resolve(&model)? {
+        Some(b) => b,
+        None => (0..model.bins().count())
+            .rev()
+            .max_by_key(|&b| model.observed_count(b))
+            .unwrap_or(0),
+    };
+    let b = model.bins();
+    let title = format!(
+        "people rate, bin {bin} ({} to {}), {}",
+        clock(&model, b.bin_start(bin)),
+        clock(&model, b.bin_end(bin)),
+        a.model
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    );
+    let svg = rate_heatmap(
+        map.as_ref().map(|m| &m.grid),
+        &model,
+        bin,
+        &HeatmapOptions {
+            title,
+            ..HeatmapOptions::default()
+        },
+    );
+    write_atomic(&a.out, svg.as_bytes())?;
+    println!(
+        "wrote {} (bin {bin}, {} observed cells)",
+        a.out.display(),
+        model.observed_count(bin)
+    );
+    Ok(())
+}

@@ -1,0 +1,220 @@
+//! The model file: write → read round trip, and every corruption refused naming the field.
+
+use std::path::Path;
+
+use person_search_core::grid::GridGeometry;
+use person_search_core::model::{LearnParams, ModelParams, PeopleModel};
+use person_search_io::model_file::{
+    ModelFileError, ModelMeta, model_json, parse_model, read_model, write_model,
+};
+
+/// A model with awkward values everywhere (deterministic xorshift, no RNG crate needed).
+fn awkward_model() -> PeopleModel {
+    let g = GridGeometry::new(7, 5, 0.5, [-3.25, 12.0, 2.9]).unwrap();
+    let params = ModelParams {
+        cell_size: 0.5,
+        bin_length: 1800.0,
+        period: 7200.0,
+        alpha0: 0.7,
+        beta0: 1.3,
+        max_variance: 1e-3,
+    };
+    let mut m = PeopleModel::new(g, &params).unwrap();
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for bin in 0..4 {
+        for cell in 0..g.len() {
+            if next() < 0.7 {
+                m.observe(
+                    cell,
+                    bin,
+                    next() * 1e4,
+                    (next() * 50.0).floor() + next() * 1e-9,
+                );
+            }
+        }
+    }
+    m
+}
+
+fn meta() -> ModelMeta {
+    ModelMeta {
+        source: "test \"quoted\" ünïcode".into(),
+        learning: Some(LearnParams {
+            time_offset: 28_800.0,
+            ..LearnParams::default()
+        }),
+    }
+}
+
+#[test]
+fn round_trip_is_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("model.json");
+    let m = awkward_model();
+    write_model(&f, &m, &meta()).unwrap();
+    let (back, back_meta) = read_model(&f).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(back_meta, meta());
+    // Bit-identical values and byte-identical files.
+    for (a, b) in m.alpha_values().iter().zip(back.alpha_values()) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    let again = dir.path().join("again.json");
+    write_model(&again, &back, &back_meta).unwrap();
+    assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(&again).unwrap());
+    // An imported model (no learning parameters) too.
+    let plain = ModelMeta::default();
+    let (b2, m2) = parse_model(Path::new("x.json"), &model_json(&m, &plain)).unwrap();
+    assert_eq!((b2, m2), (m, plain));
+}
+
+#[test]
+fn the_text_is_the_documented_format() {
+    let g = GridGeometry::new(2, 1, 1.0, [0.0, 0.0, 0.0]).unwrap();
+    let params = ModelParams {
+        bin_length: 43_200.0,
+        ..ModelParams::default()
+    };
+    let mut m = PeopleModel::new(g, &params).unwrap();
+    m.observe(1, 1, 99.0, 3.0);
+    let text = model_json(&m, &ModelMeta::default());
+    let want = "{\n  \"schema\": \"person-search/model/1\",\n  \"source\": \"\",\n  \"grid\": \
+                {\"width\": 2, \"height\": 1, \"cell_size\": 1, \"origin\": [0,0,0]},\n  \
+                \"time\": {\"bins\": 2, \"bin_length\": 43200, \"period\": 86400},\n  \
+                \"prior\": {\"alpha\": 1, \"beta\": 1},\n  \"max_variance\": \
+                0.0002777777777777778,\n  \"learning\": null,\n  \"alpha\": [\n    [1,1],\n    \
+                [1,4]\n  ],\n  \"beta\": [\n    [1,1],\n    [1,100]\n  ]\n}\n";
+    assert_eq!(text, want);
+}
+
+#[test]
+fn corrupt_files_are_refused_naming_the_field() {
+    let good = model_json(&awkward_model(), &meta());
+    let value: serde_json::Value = serde_json::from_str(&good).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = value.clone();
+        f(&mut v);
+        serde_json::to_string(&v).unwrap()
+    };
+    // (text, pieces of the message)
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (String::new(), vec!["m.json", "not a model file", "EOF"]),
+        (
+            good[..good.len() / 2].to_string(),
+            vec!["m.json", "not a model file"],
+        ),
+        ("[1, 2]".into(), vec!["expected a JSON object"]),
+        (
+            edit(&|v| v["schema"] = "person-search/model/0".into()),
+            vec![
+                "field `schema`",
+                "person-search/model/0",
+                "person-search/model/1",
+            ],
+        ),
+        (edit(&|v| v["schema"] = 7.into()), vec!["field `schema`"]),
+        (
+            edit(&|v| {
+                v.as_object_mut().unwrap().remove("schema");
+            }),
+            vec!["field `schema`: missing"],
+        ),
+        (
+            edit(&|v| {
+                v.as_object_mut().unwrap().remove("grid");
+            }),
+            vec!["field `grid`: missing"],
+        ),
+        (
+            edit(&|v| v["colour"] = "red".into()),
+            vec!["field `colour`: unknown key"],
+        ),
+        (
+            edit(&|v| v["grid"]["width"] = 0.into()),
+            vec!["field `grid`", "invalid"],
+        ),
+        (
+            edit(&|v| v["grid"]["width"] = (-3).into()),
+            vec!["field `grid`", "expected"],
+        ),
+        (
+            edit(&|v| v["grid"]["cell_size"] = (-0.5).into()),
+            vec!["field `grid`", "resolution"],
+        ),
+        (
+            edit(&|v| v["grid"]["origin"] = serde_json::json!([1, 2])),
+            vec!["field `grid`"],
+        ),
+        (
+            edit(&|v| v["grid"]["depth"] = 1.into()),
+            vec!["field `grid`", "unknown field `depth`"],
+        ),
+        (
+            edit(&|v| v["time"]["bins"] = 5.into()),
+            vec!["field `time.bins`", "is 5", "gives 4 bins"],
+        ),
+        (
+            edit(&|v| v["time"]["period"] = 0.into()),
+            vec!["field `time.period`"],
+        ),
+        (
+            edit(&|v| v["prior"]["beta"] = 0.into()),
+            vec!["field `prior.beta`"],
+        ),
+        (
+            edit(&|v| v["max_variance"] = (-1).into()),
+            vec!["field `max_variance`"],
+        ),
+        (
+            edit(&|v| v["learning"]["step"] = 0.into()),
+            vec!["field `learning`", "step"],
+        ),
+        (
+            edit(&|v| v["learning"]["speed"] = 1.into()),
+            vec!["field `learning`", "unknown field `speed`"],
+        ),
+        (
+            edit(&|v| {
+                v["alpha"].as_array_mut().unwrap().pop();
+            }),
+            vec!["field `alpha`", "3 bin arrays, expected 4"],
+        ),
+        (
+            edit(&|v| {
+                v["beta"][2].as_array_mut().unwrap().pop();
+            }),
+            vec!["field `beta[2]`", "34 values, expected 35"],
+        ),
+        (
+            edit(&|v| v["alpha"][1][17] = (-1.5).into()),
+            vec!["field `alpha[1][17]`", "-1.5", ">= 0"],
+        ),
+        (
+            edit(&|v| v["beta"][3][0] = 0.into()),
+            vec!["field `beta[3][0]`", "is 0", "> 0"],
+        ),
+        (
+            edit(&|v| v["alpha"][0][0] = "x".into()),
+            vec!["field `alpha`", "invalid type"],
+        ),
+        (
+            good.replacen("\"max_variance\": 0.001", "\"max_variance\": 1e999", 1),
+            vec!["m.json", "field `max_variance`", "out of range"],
+        ),
+    ];
+    for (k, (text, pieces)) in cases.iter().enumerate() {
+        let err = parse_model(Path::new("m.json"), text).unwrap_err();
+        let msg = err.to_string();
+        for p in pieces {
+            assert!(msg.contains(p), "case {k}: {msg:?} lacks {p:?}");
+        }
+    }
+    let err = read_model(Path::new("/nonexistent/m.json")).unwrap_err();
+    assert!(matches!(err, ModelFileError::Io { .. }));
+}

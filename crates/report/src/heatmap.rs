@@ -1,0 +1,364 @@
+//! Heat maps of people rates over an occupancy map, as SVG.
+//!
+//! The picture is drawn in world coordinates through one transform ([`View`]): the map is an
+//! embedded greyscale PNG placed in the map's grid frame (so rotated origins are honoured),
+//! and every *observed* model cell is a rectangle in the model's grid frame, coloured by its rate
+//! on a linear scale from 0 to the largest rate (pale yellow → dark red). Unobserved cells are
+//! not drawn (the map shows through). The output bytes depend only on the inputs.
+
+use std::fmt::Write as _;
+
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::model::PeopleModel;
+
+use crate::svg::{Svg, num, rgb};
+
+/// The mapping from world coordinates (metres, y up) to picture pixels (y down).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Pixels per metre.
+    pub scale: f64,
+    /// World point at the picture's left/bottom edge of the drawing area.
+    pub min: Point,
+    /// World point at the right/top edge of the drawing area.
+    pub max: Point,
+    /// Left margin in pixels.
+    pub left: f64,
+    /// Top margin in pixels.
+    pub top: f64,
+}
+
+impl View {
+    /// A view of the world box `(min, max)` whose larger side is `max_px` pixels, with margins.
+    pub fn fit(min: Point, max: Point, max_px: f64, left: f64, top: f64) -> Self {
+        let side = (max.x - min.x).max(max.y - min.y).max(1e-9);
+        Self {
+            scale: max_px / side,
+            min,
+            max,
+            left,
+            top,
+        }
+    }
+
+    /// Width of the drawing area in pixels.
+    pub fn width_px(&self) -> f64 {
+        (self.max.x - self.min.x) * self.scale
+    }
+
+    /// Height of the drawing area in pixels.
+    pub fn height_px(&self) -> f64 {
+        (self.max.y - self.min.y) * self.scale
+    }
+
+    /// Pixel coordinates of a world point.
+    pub fn px(&self, p: Point) -> (f64, f64) {
+        (
+            self.left + (p.x - self.min.x) * self.scale,
+            self.top + (self.max.y - p.y) * self.scale,
+        )
+    }
+
+    /// `transform` attribute that lets a group draw in world coordinates.
+    pub fn world_transform(&self) -> String {
+        format!(
+            "transform=\"matrix({} 0 0 {} {} {})\"",
+            num(self.scale),
+            num(-self.scale),
+            num(self.left - self.min.x * self.scale),
+            num(self.top + self.max.y * self.scale)
+        )
+    }
+}
+
+/// `transform` attribute that lets a group (inside a world group) draw in a grid's frame, in
+/// metres from the grid's lower-left corner.
+pub fn frame_transform(geometry: &GridGeometry) -> String {
+    let [x, y, yaw] = geometry.origin();
+    let (s, c) = yaw.sin_cos();
+    format!(
+        "transform=\"matrix({} {} {} {} {} {})\"",
+        fmt6(c),
+        fmt6(s),
+        fmt6(-s),
+        fmt6(c),
+        fmt6(x),
+        fmt6(y)
+    )
+}
+
+fn fmt6(v: f64) -> String {
+    let mut s = format!("{v:.6}");
+    while s.ends_with('0') {
+        s.pop();
+    }
+    if s.ends_with('.') {
+        s.pop();
+    }
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// The map as an 8-bit greyscale PNG, first row at the top: free white, occupied dark grey,
+/// unknown light grey.
+pub fn map_png(map: &OccupancyGrid) -> Vec<u8> {
+    let g = map.geometry();
+    let (w, h) = (g.width(), g.height());
+    let mut grey = vec![0u8; w * h];
+    for row in 0..h {
+        let j = h - 1 - row;
+        for i in 0..w {
+            grey[row * w + i] = match map.get(i, j) {
+                Occupancy::Free => 255,
+                Occupancy::Occupied => 60,
+                Occupancy::Unknown => 200,
+            };
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::High);
+        // Writing to a Vec cannot fail for a well-formed buffer.
+        if let Ok(mut writer) = enc.write_header() {
+            let _ = writer.write_image_data(&grey);
+        }
+    }
+    out
+}
+
+/// Draws the map (inside a world-coordinate group).
+pub fn draw_map(svg: &mut Svg, map: &OccupancyGrid) {
+    let g = map.geometry();
+    let (w, h) = (g.width_m(), g.height_m());
+    svg.open_group(&frame_transform(g));
+    // The image's first row is the top: flip it into the y-up frame.
+    svg.png_image(
+        0.0,
+        0.0,
+        w,
+        h,
+        &map_png(map),
+        &format!("transform=\"matrix(1 0 0 -1 0 {})\"", num(h)),
+    );
+    svg.close_group();
+}
+
+/// The heat colour of `f` in [0, 1]: pale yellow (0) → orange → dark red (1).
+pub fn heat_colour(f: f64) -> [u8; 3] {
+    const STOPS: [[f64; 3]; 5] = [
+        [255.0, 255.0, 178.0],
+        [254.0, 204.0, 92.0],
+        [253.0, 141.0, 60.0],
+        [240.0, 59.0, 32.0],
+        [189.0, 0.0, 38.0],
+    ];
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = f * (STOPS.len() - 1) as f64;
+    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let u = x - k as f64;
+    let mut c = [0u8; 3];
+    for (ch, out) in c.iter_mut().enumerate() {
+        *out = (STOPS[k][ch] + (STOPS[k + 1][ch] - STOPS[k][ch]) * u).round() as u8;
+    }
+    c
+}
+
+/// Draws one rectangle per observed cell (inside a world-coordinate group), coloured by
+/// `rates[cell] / scale_max`.
+pub fn draw_rates(
+    svg: &mut Svg,
+    geometry: &GridGeometry,
+    rates: &[f64],
+    observed: &[bool],
+    scale_max: f64,
+) {
+    let cs = geometry.resolution();
+    svg.open_group(&format!("{} opacity=\"0.8\"", frame_transform(geometry)));
+    for k in 0..geometry.len() {
+        if !observed[k] {
+            continue;
+        }
+        let (i, j) = geometry.coords(k);
+        let f = if scale_max > 0.0 {
+            rates[k] / scale_max
+        } else {
+            0.0
+        };
+        svg.rect(
+            i as f64 * cs,
+            j as f64 * cs,
+            cs,
+            cs,
+            &format!("fill=\"{}\"", rgb(heat_colour(f))),
+        );
+    }
+    svg.close_group();
+}
+
+/// Draws a horizontal colour bar at `(x, y)` (pixels) labelled from 0 to `scale_max` events per
+/// second (and per hour).
+pub fn draw_legend(svg: &mut Svg, x: f64, y: f64, width: f64, scale_max: f64) {
+    let steps = 20;
+    let w = width / f64::from(steps);
+    for k in 0..steps {
+        let f = (f64::from(k) + 0.5) / f64::from(steps);
+        svg.rect(
+            x + f64::from(k) * w,
+            y,
+            w + 0.5,
+            12.0,
+            &format!("fill=\"{}\"", rgb(heat_colour(f))),
+        );
+    }
+    svg.rect(
+        x,
+        y,
+        width,
+        12.0,
+        "fill=\"none\" stroke=\"black\" stroke-width=\"0.5\"",
+    );
+    svg.text(x, y + 26.0, 11.0, "start", "0");
+    svg.text(
+        x + width,
+        y + 26.0,
+        11.0,
+        "end",
+        &format!("{} /s ({} /h)", sig(scale_max), sig(scale_max * 3600.0)),
+    );
+}
+
+/// Three significant digits.
+fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
+/// Options of [`rate_heatmap`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatmapOptions {
+    /// Title line above the picture.
+    pub title: String,
+    /// Pixels of the picture's larger side (default: 900).
+    pub max_px: f64,
+    /// Rate at the top of the colour scale; `None` uses the largest observed rate.
+    pub scale_max: Option<f64>,
+}
+
+impl Default for HeatmapOptions {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            max_px: 900.0,
+            scale_max: None,
+        }
+    }
+}
+
+/// An SVG heat map of the rates of `bin` over `map` (or over the model's grid alone).
+///
+/// # Panics
+/// If `bin` is out of range.
+pub fn rate_heatmap(
+    map: Option<&OccupancyGrid>,
+    model: &PeopleModel,
+    bin: usize,
+    options: &HeatmapOptions,
+) -> String {
+    let g = model.geometry();
+    let (mut min, mut max) = g.world_bounds();
+    if let Some(m) = map {
+        let (a, b) = m.geometry().world_bounds();
+        min = Point::new(min.x.min(a.x), min.y.min(a.y));
+        max = Point::new(max.x.max(b.x), max.y.max(b.y));
+    }
+    let (left, top) = (10.0, 34.0);
+    let view = View::fit(min, max, options.max_px, left, top);
+    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 50.0);
+    svg.rect(0.0, 0.0, svg.width(), svg.height(), "fill=\"white\"");
+    svg.text(left, 22.0, 14.0, "start", &options.title);
+    let observed: Vec<bool> = (0..g.len()).map(|c| model.is_observed(c, bin)).collect();
+    let field = model.rate_field(bin);
+    let largest = field.rates().iter().copied().fold(0.0, f64::max);
+    let scale_max = options.scale_max.unwrap_or(largest);
+    svg.open_group(&view.world_transform());
+    if let Some(m) = map {
+        draw_map(&mut svg, m);
+    }
+    draw_rates(&mut svg, g, field.rates(), &observed, scale_max);
+    // The model grid's outline.
+    let corners: Vec<(f64, f64)> = g
+        .corners()
+        .iter()
+        .chain(std::iter::once(&g.corners()[0]))
+        .map(|p| (p.x, p.y))
+        .collect();
+    let mut style = String::new();
+    let _ = write!(
+        style,
+        "stroke=\"rgb(70,70,200)\" stroke-width=\"{}\"",
+        num(1.0 / view.scale)
+    );
+    svg.polyline(&corners, &style);
+    svg.close_group();
+    let n_obs = observed.iter().filter(|&&o| o).count();
+    let y = top + view.height_px() + 12.0;
+    draw_legend(&mut svg, left, y, 240.0_f64.min(view.width_px()), scale_max);
+    svg.text(
+        left + view.width_px(),
+        y + 26.0,
+        11.0,
+        "end",
+        &format!("{n_obs} of {} cells observed", g.len()),
+    );
+    svg.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use person_search_core::model::ModelParams;
+
+    #[test]
+    fn colours_and_sig() {
+        assert_eq!(heat_colour(0.0), [255, 255, 178]);
+        assert_eq!(heat_colour(1.0), [189, 0, 38]);
+        assert_eq!(heat_colour(f64::NAN), [255, 255, 178]);
+        assert_eq!(sig(0.012_345), "0.0123");
+        assert_eq!(sig(44.44), "44.4");
+        assert_eq!(sig(0.0), "0");
+    }
+
+    #[test]
+    fn heatmap_draws_observed_cells_only_and_is_deterministic() {
+        let mg = GridGeometry::new(40, 20, 0.25, [1.0, 2.0, 0.3]).unwrap();
+        let mut cells = vec![Occupancy::Free; 800];
+        cells[0] = Occupancy::Occupied;
+        let map = OccupancyGrid::from_cells(mg, cells).unwrap();
+        let mut model = PeopleModel::over_map(&map, &ModelParams::default()).unwrap();
+        model.observe(3, 5, 600.0, 20.0);
+        model.observe(7, 5, 600.0, 0.0);
+        let opts = HeatmapOptions {
+            title: "bin 5".into(),
+            ..HeatmapOptions::default()
+        };
+        let a = rate_heatmap(Some(&map), &model, 5, &opts);
+        let b = rate_heatmap(Some(&map), &model, 5, &opts);
+        assert_eq!(a, b);
+        // Two cells + the white background + 20 legend steps + the legend frame.
+        assert_eq!(a.matches("<rect").count(), 2 + 1 + 20 + 1);
+        assert!(a.contains("data:image/png;base64,iVBORw0KGgo"));
+        assert!(a.contains(&rgb(heat_colour(1.0))));
+        assert!(a.contains(">2 of 50 cells observed<"));
+        let none = rate_heatmap(None, &model, 0, &HeatmapOptions::default());
+        assert!(!none.contains("<image"));
+    }
+}
