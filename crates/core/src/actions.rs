@@ -23,9 +23,15 @@ use crate::grid::Point;
 
 /// What the actions need from a people model: the summed rate (people events per second) of the
 /// admissible cells whose centre lies within `radius` of a point. Unobserved cells count 0.
-pub trait RateField {
+pub trait DiscRate {
     /// Σ λ over the admissible cells with centre within `radius` metres of `p`.
     fn disc_rate(&self, p: Point, radius: f64) -> f64;
+}
+
+impl DiscRate for crate::model::RateField {
+    fn disc_rate(&self, p: Point, radius: f64) -> f64 {
+        self.disc_sum(p, radius)
+    }
 }
 
 /// A uniform rate per square metre, for tests and examples (every cell of 1 m² within the disc
@@ -33,7 +39,7 @@ pub trait RateField {
 #[derive(Debug, Clone, Copy)]
 pub struct UniformRate(pub f64);
 
-impl RateField for UniformRate {
+impl DiscRate for UniformRate {
     fn disc_rate(&self, _p: Point, radius: f64) -> f64 {
         self.0 * std::f64::consts::PI * radius * radius
     }
@@ -177,7 +183,7 @@ impl WaitAction {
     pub fn new(
         place: usize,
         at: Point,
-        rates: &dyn RateField,
+        rates: &dyn DiscRate,
         params: &ActionParams,
         return_distance: f64,
     ) -> Self {
@@ -262,7 +268,7 @@ impl SearchAction {
         from: usize,
         to: usize,
         polyline: &[Point],
-        rates: &dyn RateField,
+        rates: &dyn DiscRate,
         params: &ActionParams,
         dist_to_help: &dyn Fn(Point) -> f64,
     ) -> Self {
@@ -495,7 +501,7 @@ mod tests {
 
     /// A rate field that is constant along any path (for the SBT-MATH examples).
     struct Const(f64);
-    impl RateField for Const {
+    impl DiscRate for Const {
         fn disc_rate(&self, _p: Point, _r: f64) -> f64 {
             self.0
         }

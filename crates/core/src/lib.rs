@@ -24,5 +24,6 @@
 pub mod actions;
 pub mod grid;
 pub mod model;
+pub mod planner;
 pub mod planning;
 pub mod tsp;

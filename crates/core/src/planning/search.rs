@@ -143,8 +143,8 @@ impl AStar {
     ///
     /// Returns `None` when they are not connected (checked first, in constant time, from the
     /// space's region labels). Ties between equal-cost paths are broken deterministically (the
-    /// open list is a [`MonotoneQueue`](super::radix)-style FIFO set: exact and O(1) per
-    /// operation).
+    /// open list keeps one FIFO per key increment, which is exact and O(1) per operation for
+    /// the few increments an octile grid has).
     ///
     /// # Complexity
     /// O(E log E) in the number of expanded cells, at most the size of the region.

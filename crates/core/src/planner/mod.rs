@@ -1,0 +1,1021 @@
+//! The planner (paper §IV, SPEC §5, §7, §8): from a help location, a people model and a map to
+//! the behavior tree the robot should run.
+//!
+//! ```text
+//! HelpContext::new   snap P0, one Dijkstra field from P0, the admissible cells
+//!   └─ strategy       places (sampled / greedy / random), their order (open TSP)
+//!        └─ ActionSet  A* paths between places, wait / search actions, return distances
+//!             └─ tree  PSBT: the best of the 2·3ⁿ − 1 candidates (candidates.rs);
+//!                      baselines: one fixed tree of the same form
+//! ```
+//!
+//! Every tree has the form `Sequence(Fallback(c_1, …, c_m), Return)`: a [`SearchTree`] lists
+//! the Fallback children as [`Step`]s; the return is implied, and for analysis the success of
+//! child k is followed by a return over child k's own return distance (SPEC §4).
+
+pub mod candidates;
+pub mod places;
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::actions::{ActionParams, ReturnAction, SearchAction, WaitAction};
+use crate::grid::Point;
+use crate::model::RateField;
+use crate::planning::{AStar, DistanceField, PlanError, PlanningSpace, PlannedPath, Snapped};
+use crate::tsp::{self, GaParams, OpenTsp};
+
+use candidates::{ChildSpec, DtmcAnalyser, Score, ScheduleAnalyser};
+use places::{AdmissibleCell, admissible_cells, sample_places, sample_uniform};
+
+/// How the place order is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TspMethod {
+    /// Exact for up to [`tsp::MAX_EXACT`] places, the genetic algorithm beyond (default).
+    #[default]
+    Auto,
+    /// Held–Karp.
+    Exact,
+    /// The paper's genetic algorithm.
+    Ga,
+}
+
+/// The strategies of SPEC §8.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Strategy {
+    /// Person Search Behavior Tree, chosen with the paper's `dtmc` analysis.
+    Psbt,
+    /// PSBT chosen with the exact `schedule` analysis.
+    PsbtExact,
+    /// Greedy to the global maximum: search to the admissible cell of largest λ, wait there.
+    Gm,
+    /// Greedy to a close maximum: of the n_λ cells of largest λ, the nearest by path.
+    Gc,
+    /// Uniform random sampling of goals, TSP order, each waited at or not at random.
+    Rnd,
+    /// Wait at the help location.
+    W,
+    /// Never wait: PSBT's places and order, searched through.
+    Nw,
+}
+
+impl Strategy {
+    /// All strategies, in the order the reports list them.
+    pub const ALL: [Strategy; 7] = [
+        Strategy::Psbt,
+        Strategy::PsbtExact,
+        Strategy::Gm,
+        Strategy::Gc,
+        Strategy::Rnd,
+        Strategy::W,
+        Strategy::Nw,
+    ];
+
+    /// The command-line id (`psbt`, `psbt-exact`, `gm`, `gc`, `rnd`, `w`, `nw`).
+    pub fn id(self) -> &'static str {
+        match self {
+            Strategy::Psbt => "psbt",
+            Strategy::PsbtExact => "psbt-exact",
+            Strategy::Gm => "gm",
+            Strategy::Gc => "gc",
+            Strategy::Rnd => "rnd",
+            Strategy::W => "w",
+            Strategy::Nw => "nw",
+        }
+    }
+
+    /// The strategy of an id.
+    pub fn from_id(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.id() == id)
+    }
+
+    /// The paper's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Psbt => "Person Search Behavior Tree",
+            Strategy::PsbtExact => "PSBT chosen with the exact schedule engine",
+            Strategy::Gm => "greedy planning to the global maximum",
+            Strategy::Gc => "greedy planning to a close maximum",
+            Strategy::Rnd => "uniform random sampling of goals",
+            Strategy::W => "wait at the help location",
+            Strategy::Nw => "never wait",
+        }
+    }
+
+    /// Which analysis predicts this strategy's success (the paper analyses every strategy with
+    /// its DTMC method; `psbt-exact` uses the exact engine).
+    pub fn engine(self) -> Engine {
+        if self == Strategy::PsbtExact {
+            Engine::Schedule
+        } else {
+            Engine::Dtmc
+        }
+    }
+}
+
+impl std::fmt::Display for Strategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+/// Analysis engines the planner uses to rank trees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Engine {
+    /// The paper's flattened CTMC (mode F).
+    Dtmc,
+    /// The exact time-grid engine fed with the actions' true laws.
+    Schedule,
+}
+
+impl Engine {
+    /// The command-line id.
+    pub fn id(self) -> &'static str {
+        match self {
+            Engine::Dtmc => "dtmc",
+            Engine::Schedule => "schedule",
+        }
+    }
+}
+
+/// Parameters of planning (paper §V defaults), plain data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
+    /// Action parameters (r, p′, Δt, l_fail, v̄, t_max).
+    pub actions: ActionParams,
+    /// Number of places n to sample (default: 6).
+    pub places: usize,
+    /// n_λ of the `gc` baseline (default: 50).
+    pub n_lambda: usize,
+    /// Largest path distance from the help location of a place, in metres (default: 40).
+    pub max_distance: f64,
+    /// How far the help location may be moved to reach free space, in metres (default: 1).
+    pub max_snap: f64,
+    /// Place-order solver (default: auto).
+    pub tsp: TspMethod,
+    /// Genetic-algorithm parameters for `tsp = ga`.
+    #[serde(skip)]
+    pub ga: GaParams,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            actions: ActionParams::default(),
+            places: 6,
+            n_lambda: 50,
+            max_distance: 40.0,
+            max_snap: 1.0,
+            tsp: TspMethod::Auto,
+            ga: GaParams::default(),
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// A message naming the first invalid field and what was expected.
+    pub fn validate(&self) -> Result<(), String> {
+        self.actions.validate()?;
+        if self.places > 12 && self.tsp == TspMethod::Exact {
+            return Err(format!(
+                "places = {} with tsp = exact (the exact solver takes at most {})",
+                self.places,
+                tsp::MAX_EXACT
+            ));
+        }
+        if self.places > 16 {
+            return Err(format!(
+                "places = {} (expected at most 16: the candidates grow as 2·3ⁿ)",
+                self.places
+            ));
+        }
+        if self.n_lambda == 0 {
+            return Err("n_lambda = 0 (expected at least 1)".into());
+        }
+        for (name, v) in [("max_distance", self.max_distance), ("max_snap", self.max_snap)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} = {v} (expected a number of metres >= 0)"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Errors of planning.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlannerError {
+    /// A parameter is invalid.
+    #[error("invalid planner parameter: {0}")]
+    Params(String),
+    /// The help location cannot be used.
+    #[error("help location: {0}")]
+    Help(PlanError),
+    /// The rate field does not cover the map.
+    #[error(
+        "the model's grid does not cover the map: model spans {model_min}–{model_max}, map \
+         spans {map_min}–{map_max}"
+    )]
+    Coverage {
+        /// Lower-left of the model.
+        model_min: Point,
+        /// Upper-right of the model.
+        model_max: Point,
+        /// Lower-left of the map.
+        map_min: Point,
+        /// Upper-right of the map.
+        map_max: Point,
+    },
+    /// A path between two places could not be planned (should not happen: places are reachable
+    /// by construction).
+    #[error("no path between places {from} and {to}")]
+    NoPath {
+        /// From place.
+        from: usize,
+        /// To place.
+        to: usize,
+    },
+    /// The TSP solver failed.
+    #[error("place order: {0}")]
+    Tsp(tsp::TspError),
+}
+
+/// A place of a plan: index 0 is the help location.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Place {
+    /// Name used in the exported tree: `P0`, `P1`, …
+    pub id: String,
+    /// Position in the map frame.
+    pub point: Point,
+    /// Admissible rate λ of the place's model cell (events per second; P0: its own cell's).
+    pub rate: f64,
+    /// Path distance from the help location, in metres.
+    pub distance: f64,
+}
+
+/// A Fallback child of a person-search tree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Step {
+    /// Wait at a place (index into the plan's places).
+    Wait {
+        /// Place index.
+        place: usize,
+    },
+    /// Search along the path between two places.
+    Search {
+        /// From place index.
+        from: usize,
+        /// To place index.
+        to: usize,
+    },
+}
+
+/// A person-search tree: `Sequence(Fallback(steps…), Return)`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct SearchTree {
+    /// The Fallback children in order.
+    pub steps: Vec<Step>,
+}
+
+impl SearchTree {
+    /// The wait-at-the-help-location tree `[W_0]`.
+    pub fn wait_only() -> Self {
+        Self {
+            steps: vec![Step::Wait { place: 0 }],
+        }
+    }
+
+    /// Number of action leaves, the return included.
+    pub fn leaves(&self) -> usize {
+        self.steps.len() + 1
+    }
+}
+
+/// Everything the strategies share for one help location: the snapped help location, the
+/// Dijkstra field from it, the admissible cells of the rate field.
+#[derive(Debug, Clone)]
+pub struct HelpContext<'a> {
+    space: &'a PlanningSpace,
+    rates: &'a RateField,
+    params: &'a PlannerParams,
+    help: Snapped,
+    requested: Point,
+    field: DistanceField,
+    cells: Vec<AdmissibleCell>,
+    warnings: Vec<String>,
+    setup_ms: f64,
+}
+
+impl<'a> HelpContext<'a> {
+    /// Prepares planning from `help` (moved at most `max_snap` into free space, with a
+    /// warning).
+    ///
+    /// # Errors
+    /// Invalid parameters, a help location outside the map or in a wall, or a model grid that
+    /// does not cover the map.
+    pub fn new(
+        space: &'a PlanningSpace,
+        rates: &'a RateField,
+        help: Point,
+        params: &'a PlannerParams,
+    ) -> Result<Self, PlannerError> {
+        let t0 = Instant::now();
+        params.validate().map_err(PlannerError::Params)?;
+        check_coverage(space, rates)?;
+        let snapped = space
+            .snap("help location", help, params.max_snap, None)
+            .map_err(PlannerError::Help)?;
+        let mut warnings = Vec::new();
+        if snapped.moved > 0.0 {
+            warnings.push(format!(
+                "the help location {help} is not in free space for the robot; moved {:.2} m to {}",
+                snapped.moved, snapped.point
+            ));
+        }
+        let field = DistanceField::compute(space, snapped.cell);
+        let cells = admissible_cells(rates, space, &field, params.max_distance);
+        if cells.is_empty() {
+            warnings.push(format!(
+                "no admissible cell (observed, rate > 0, reachable within {} m) for time bin {}: \
+                 the only plan is to wait at the help location",
+                params.max_distance,
+                rates.bin()
+            ));
+        }
+        Ok(Self {
+            space,
+            rates,
+            params,
+            help: snapped,
+            requested: help,
+            field,
+            cells,
+            warnings,
+            setup_ms: t0.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+
+    /// The help location as used (snapped to free space).
+    pub fn help(&self) -> Point {
+        self.help.point
+    }
+
+    /// The help location as requested.
+    pub fn requested_help(&self) -> Point {
+        self.requested
+    }
+
+    /// The Dijkstra field from the help location.
+    pub fn field(&self) -> &DistanceField {
+        &self.field
+    }
+
+    /// The admissible cells.
+    pub fn cells(&self) -> &[AdmissibleCell] {
+        &self.cells
+    }
+
+    /// The planner parameters.
+    pub fn params(&self) -> &PlannerParams {
+        self.params
+    }
+
+    /// The rate field.
+    pub fn rates(&self) -> &RateField {
+        self.rates
+    }
+
+    /// The planning space.
+    pub fn space(&self) -> &PlanningSpace {
+        self.space
+    }
+
+    /// Path distance from a point to the help location (metres); points off the reachable
+    /// space use their nearest reachable cell within 1 m, else the straight-line distance.
+    pub fn distance_to_help(&self, p: Point) -> f64 {
+        if let Some(d) = self.field.distance_at(p) {
+            return d;
+        }
+        let region = self.space.component(self.help.cell);
+        self.space
+            .snap("point", p, 1.0, Some(region))
+            .ok()
+            .and_then(|s| self.field.distance_m(s.cell).map(|d| d + s.moved))
+            .unwrap_or_else(|| p.distance(self.help.point))
+    }
+
+    fn place_from_cell(id: usize, c: &AdmissibleCell) -> Place {
+        Place {
+            id: format!("P{id}"),
+            point: c.point,
+            rate: c.rate,
+            distance: c.distance,
+        }
+    }
+
+    fn help_place(&self) -> Place {
+        Place {
+            id: "P0".into(),
+            point: self.help.point,
+            rate: self.rates.rate_at(self.help.point),
+            distance: 0.0,
+        }
+    }
+
+    /// Plans with one strategy; the random choices (place sampling, `rnd`'s waits, the GA)
+    /// come from `seed`. `psbt`, `psbt-exact` and `nw` with the same seed use the same places
+    /// and order.
+    ///
+    /// # Errors
+    /// [`PlannerError`] if a path or the tour cannot be computed.
+    pub fn plan(&self, strategy: Strategy, seed: u64) -> Result<Plan, PlannerError> {
+        let t0 = Instant::now();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let p = self.params;
+        let mut warnings = self.warnings.clone();
+        let mut timings = Timings {
+            setup: self.setup_ms,
+            ..Timings::default()
+        };
+        // Places (index 0 = help location) and which of them the tree visits, in order.
+        let (places, order) = match strategy {
+            Strategy::W => (vec![self.help_place()], Vec::new()),
+            Strategy::Gm | Strategy::Gc => {
+                let pick = if strategy == Strategy::Gm {
+                    self.cells
+                        .iter()
+                        .max_by(|a, b| a.rate.total_cmp(&b.rate).then(b.cell.cmp(&a.cell)))
+                } else {
+                    let mut top: Vec<&AdmissibleCell> = self.cells.iter().collect();
+                    top.sort_by(|a, b| b.rate.total_cmp(&a.rate).then(a.cell.cmp(&b.cell)));
+                    top.truncate(p.n_lambda);
+                    top.into_iter().min_by(|a, b| {
+                        a.distance.total_cmp(&b.distance).then(a.cell.cmp(&b.cell))
+                    })
+                };
+                let mut places = vec![self.help_place()];
+                // A maximum within r of the help location is watched by waiting there.
+                if let Some(c) = pick.filter(|c| c.distance >= p.actions.detection_radius) {
+                    places.push(Self::place_from_cell(1, c));
+                }
+                let order = (1..places.len()).collect();
+                (places, order)
+            }
+            Strategy::Psbt | Strategy::PsbtExact | Strategy::Nw | Strategy::Rnd => {
+                // Cells within r of the help location are what W_0 already watches; a place
+                // there would only duplicate it (and give a search of length ~0).
+                let pool: Vec<AdmissibleCell> = self
+                    .cells
+                    .iter()
+                    .filter(|c| c.distance >= p.actions.detection_radius)
+                    .copied()
+                    .collect();
+                let r = p.actions.detection_radius;
+                let picks = if strategy == Strategy::Rnd {
+                    sample_uniform(&pool, p.places, r, &mut rng)
+                } else {
+                    sample_places(&pool, p.places, r, &mut rng)
+                };
+                let mut places = vec![self.help_place()];
+                for (k, &i) in picks.iter().enumerate() {
+                    places.push(Self::place_from_cell(k + 1, &pool[i]));
+                }
+                (places, Vec::new())
+            }
+        };
+        // Paths between all places (A* between sampled places; from P0 by the field).
+        let t_paths = Instant::now();
+        let actions = ActionSet::new(self, places)?;
+        timings.paths = t_paths.elapsed().as_secs_f64() * 1e3;
+        let t_tsp = Instant::now();
+        let order = if matches!(
+            strategy,
+            Strategy::Psbt | Strategy::PsbtExact | Strategy::Nw | Strategy::Rnd
+        ) {
+            actions.tour(p, &mut rng)?
+        } else {
+            order
+        };
+        timings.tsp = t_tsp.elapsed().as_secs_f64() * 1e3;
+        let t_an = Instant::now();
+        let (tree, candidates) = match strategy {
+            Strategy::W => (SearchTree::wait_only(), 1),
+            Strategy::Gm | Strategy::Gc => {
+                if order.is_empty() {
+                    (SearchTree::wait_only(), 1)
+                } else {
+                    let steps = vec![
+                        Step::Search { from: 0, to: 1 },
+                        Step::Wait { place: 1 },
+                    ];
+                    (SearchTree { steps }, 1)
+                }
+            }
+            Strategy::Nw => {
+                let mut steps = Vec::new();
+                let mut last = 0;
+                for &i in &order {
+                    steps.push(Step::Search { from: last, to: i });
+                    last = i;
+                }
+                if steps.is_empty() {
+                    (SearchTree::wait_only(), 1)
+                } else {
+                    (SearchTree { steps }, 1)
+                }
+            }
+            Strategy::Rnd => {
+                let mut steps = Vec::new();
+                let mut last = 0;
+                for &i in &order {
+                    steps.push(Step::Search { from: last, to: i });
+                    if rand::RngExt::random::<bool>(&mut rng) {
+                        steps.push(Step::Wait { place: i });
+                    }
+                    last = i;
+                }
+                if steps.is_empty() {
+                    (SearchTree::wait_only(), 1)
+                } else {
+                    (SearchTree { steps }, 1)
+                }
+            }
+            Strategy::Psbt | Strategy::PsbtExact => {
+                let best = actions.best_candidate(&order, strategy.engine(), p);
+                (best.tree, best.candidates)
+            }
+        };
+        timings.analysis = t_an.elapsed().as_secs_f64() * 1e3;
+        for s in &tree.steps {
+            if let Step::Search { from, to } = *s {
+                let a = actions.search(from, to);
+                if !a.is_valid(&p.actions) {
+                    warnings.push(format!(
+                        "search {}→{}: p_s,sp(1/ν_sp) = {:.4} exceeds the paper's validity bound \
+                         exp(−l/(l_fail + l)) = {:.4} (l = {:.1} m)",
+                        actions.places[from].id,
+                        actions.places[to].id,
+                        a.tuple(&p.actions).p_success,
+                        a.validity_bound(&p.actions),
+                        a.length
+                    ));
+                }
+            }
+        }
+        timings.total = timings.setup + t0.elapsed().as_secs_f64() * 1e3;
+        Ok(Plan {
+            strategy,
+            help: self.help.point,
+            requested_help: self.requested,
+            bin: self.rates.bin(),
+            order,
+            tree,
+            candidates,
+            actions,
+            warnings,
+            timings,
+        })
+    }
+}
+
+fn check_coverage(space: &PlanningSpace, rates: &RateField) -> Result<(), PlannerError> {
+    let (map_min, map_max) = space.geometry().world_bounds();
+    let (model_min, model_max) = rates.geometry().world_bounds();
+    // The model must cover the map up to one model cell (its grid is aligned with the origin).
+    let slack = rates.geometry().resolution();
+    let covers = model_min.x <= map_min.x + slack
+        && model_min.y <= map_min.y + slack
+        && model_max.x >= map_max.x - slack
+        && model_max.y >= map_max.y - slack;
+    if covers {
+        Ok(())
+    } else {
+        Err(PlannerError::Coverage {
+            model_min,
+            model_max,
+            map_min,
+            map_max,
+        })
+    }
+}
+
+/// The actions over a set of places: paths between every pair, waits at every place, searches
+/// along every path (in both directions, computed on demand), and their return distances.
+#[derive(Debug, Clone)]
+pub struct ActionSet {
+    /// The places; index 0 is the help location.
+    pub places: Vec<Place>,
+    /// Path between places i < j (flat upper triangle, see [`Self::path`]).
+    paths: Vec<PlannedPath>,
+    /// Wait at each place.
+    pub waits: Vec<WaitAction>,
+    /// Searches by (from, to), filled for the pairs the trees may use.
+    searches: Vec<Option<SearchAction>>,
+    params: ActionParams,
+}
+
+impl ActionSet {
+    fn new(ctx: &HelpContext<'_>, places: Vec<Place>) -> Result<Self, PlannerError> {
+        let n = places.len();
+        let space = ctx.space;
+        let g = *space.geometry();
+        let mut astar = AStar::new(g.len());
+        let mut paths = Vec::with_capacity(n * (n - 1) / 2);
+        for i in 0..n {
+            for j in i + 1..n {
+                let path = if i == 0 {
+                    // From the help location: descend the Dijkstra field (no search needed).
+                    let to = g
+                        .index_of(places[j].point)
+                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                    let mut grid = ctx
+                        .field
+                        .path_to_source(space, to)
+                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                    grid.cells.reverse();
+                    let points = grid.polyline(&g);
+                    let length = grid.length_m(g.resolution());
+                    PlannedPath {
+                        grid,
+                        points,
+                        length,
+                        start_moved: 0.0,
+                        goal_moved: 0.0,
+                    }
+                } else {
+                    let a = g.index_of(places[i].point);
+                    let b = g.index_of(places[j].point);
+                    let grid = a
+                        .zip(b)
+                        .and_then(|(a, b)| astar.search(space, a, b))
+                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                    let points = grid.polyline(&g);
+                    let length = grid.length_m(g.resolution());
+                    PlannedPath {
+                        grid,
+                        points,
+                        length,
+                        start_moved: 0.0,
+                        goal_moved: 0.0,
+                    }
+                };
+                paths.push(path);
+            }
+        }
+        let params = ctx.params.actions;
+        let waits = places
+            .iter()
+            .enumerate()
+            .map(|(k, pl)| WaitAction::new(k, pl.point, ctx.rates, &params, pl.distance))
+            .collect();
+        let mut set = Self {
+            places,
+            paths,
+            waits,
+            searches: vec![None; n * n],
+            params,
+        };
+        for from in 0..n {
+            for to in 0..n {
+                if from != to {
+                    set.ensure_search(ctx, from, to);
+                }
+            }
+        }
+        Ok(set)
+    }
+
+    fn pair_index(&self, i: usize, j: usize) -> usize {
+        let (a, b) = if i < j { (i, j) } else { (j, i) };
+        let n = self.places.len();
+        // Row a of the upper triangle starts after Σ_{r<a} (n − 1 − r) entries.
+        a * (2 * n - a - 1) / 2 + (b - a - 1)
+    }
+
+    /// The path from place `i` to place `j` as a polyline (reversed when i > j).
+    pub fn path(&self, i: usize, j: usize) -> Vec<Point> {
+        let p = &self.paths[self.pair_index(i, j)];
+        let mut pts = p.points.clone();
+        if i > j {
+            pts.reverse();
+        }
+        pts
+    }
+
+    /// The planned path between places `i` and `j` (stored once per unordered pair, from the
+    /// smaller index).
+    pub fn planned_path(&self, i: usize, j: usize) -> &PlannedPath {
+        &self.paths[self.pair_index(i, j)]
+    }
+
+    /// Path length between two places, in metres.
+    pub fn length(&self, i: usize, j: usize) -> f64 {
+        self.paths[self.pair_index(i, j)].length
+    }
+
+    fn ensure_search(&mut self, ctx: &HelpContext<'_>, from: usize, to: usize) {
+        let n = self.places.len();
+        if self.searches[from * n + to].is_none() {
+            let pts = self.path(from, to);
+            let s = SearchAction::new(from, to, &pts, ctx.rates, &self.params, &|q| {
+                ctx.distance_to_help(q)
+            });
+            self.searches[from * n + to] = Some(s);
+        }
+    }
+
+    /// The search from place `from` to place `to`.
+    ///
+    /// # Panics
+    /// If the pair was not prepared (every ordered pair of distinct places is).
+    pub fn search(&self, from: usize, to: usize) -> &SearchAction {
+        self.searches[from * self.places.len() + to]
+            .as_ref()
+            .expect("every ordered pair of places has a search")
+    }
+
+    /// The open-TSP order of the places 1..n from P0, with costs 1/ν_sp(i→j).
+    fn tour<R: rand::Rng + ?Sized>(
+        &self,
+        params: &PlannerParams,
+        rng: &mut R,
+    ) -> Result<Vec<usize>, PlannerError> {
+        let n = self.places.len();
+        if n <= 1 {
+            return Ok(Vec::new());
+        }
+        let cost: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if i == j {
+                            0.0
+                        } else {
+                            1.0 / self.search(i, j).nu(&self.params)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let problem = OpenTsp::new(&cost).map_err(PlannerError::Tsp)?;
+        let exact = match params.tsp {
+            TspMethod::Exact => true,
+            TspMethod::Ga => false,
+            TspMethod::Auto => n - 1 <= tsp::MAX_EXACT,
+        };
+        let tour = if exact {
+            tsp::held_karp(&problem)
+        } else {
+            tsp::genetic(&problem, &params.ga, rng)
+        }
+        .map_err(PlannerError::Tsp)?;
+        Ok(tour.order)
+    }
+
+    /// The analysis inputs of one step: its tuple and law, and those of its return.
+    pub fn child_spec(&self, step: Step) -> ChildSpec {
+        let p = &self.params;
+        let (tuple, law, ret) = match step {
+            Step::Wait { place } => {
+                let w = &self.waits[place];
+                (
+                    w.tuple(p),
+                    w.law(p),
+                    ReturnAction {
+                        distance: w.return_distance,
+                    },
+                )
+            }
+            Step::Search { from, to } => {
+                let s = self.search(from, to);
+                (
+                    s.tuple(p),
+                    s.law(p),
+                    ReturnAction {
+                        distance: s.return_distance,
+                    },
+                )
+            }
+        };
+        ChildSpec {
+            tuple,
+            law,
+            ret_tuple: ret.tuple(p),
+            ret_law: ret.law(p),
+        }
+    }
+
+    /// The best of the 2·3ⁿ − 1 candidate trees over `order` (SPEC §5): largest p_s,T(t_max),
+    /// then larger μ_T, then fewer leaves; the first found in the enumeration order wins the
+    /// remaining ties.
+    pub fn best_candidate(&self, order: &[usize], engine: Engine, params: &PlannerParams) -> Best {
+        let mut steps: Vec<Step> = Vec::new();
+        let mut all = vec![Step::Wait { place: 0 }];
+        let mut last_pairs = vec![0];
+        last_pairs.extend_from_slice(order);
+        for (a, &i) in last_pairs.iter().enumerate() {
+            for &j in &order[a.min(order.len())..] {
+                if j != i {
+                    all.push(Step::Search { from: i, to: j });
+                }
+            }
+        }
+        for &i in order {
+            all.push(Step::Wait { place: i });
+        }
+        let specs: Vec<(Step, ChildSpec)> = all.iter().map(|&s| (s, self.child_spec(s))).collect();
+        let spec = |s: Step| -> &ChildSpec {
+            &specs
+                .iter()
+                .find(|(t, _)| *t == s)
+                .expect("every step of the enumeration was prepared")
+                .1
+        };
+        let mut best = Best {
+            tree: SearchTree::wait_only(),
+            score: Score {
+                p_success: -1.0,
+                mu: 0.0,
+            },
+            candidates: 0,
+        };
+        match engine {
+            Engine::Dtmc => {
+                let pool: Vec<ChildSpec> = specs.iter().map(|(_, c)| c.clone()).collect();
+                let an = DtmcAnalyser::new(&pool, params.actions.t_max);
+                enumerate(
+                    order,
+                    &an.root(),
+                    &mut steps,
+                    &mut |state, s| an.push(state, spec(s)),
+                    &mut |state, steps| consider(&mut best, an.score(state), steps),
+                );
+            }
+            Engine::Schedule => {
+                let an = ScheduleAnalyser::new(params.actions.steps(), params.actions.dt);
+                let kernels: Vec<(Step, candidates::ChildKernel)> = specs
+                    .iter()
+                    .map(|(s, c)| (*s, an.kernel(c)))
+                    .collect();
+                let kernel = |s: Step| {
+                    &kernels
+                        .iter()
+                        .find(|(t, _)| *t == s)
+                        .expect("every step has a kernel")
+                        .1
+                };
+                enumerate(
+                    order,
+                    &an.root(),
+                    &mut steps,
+                    &mut |state, s| an.push(state, kernel(s)),
+                    &mut |state, steps| consider(&mut best, an.score(state), steps),
+                );
+            }
+        }
+        best
+    }
+}
+
+/// The chosen candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Best {
+    /// The tree.
+    pub tree: SearchTree,
+    /// Its score under the ranking engine.
+    pub score: Score,
+    /// How many candidates were compared.
+    pub candidates: usize,
+}
+
+fn consider(best: &mut Best, score: Score, steps: &[Step]) {
+    best.candidates += 1;
+    let eps = 1e-12;
+    let better = if score.p_success > best.score.p_success + eps {
+        true
+    } else if score.p_success + eps < best.score.p_success {
+        false
+    } else if score.mu > best.score.mu * (1.0 + eps) + eps {
+        true
+    } else if score.mu * (1.0 + eps) + eps < best.score.mu {
+        false
+    } else {
+        steps.len() < best.tree.steps.len()
+    };
+    if better {
+        best.score = score;
+        best.tree = SearchTree {
+            steps: steps.to_vec(),
+        };
+    }
+}
+
+/// Depth-first enumeration of the candidates: W_0 in or out, then each place in order skipped,
+/// searched through, or searched to and waited at. Every non-empty tree is offered to
+/// `visit` exactly once, right after its last child was pushed.
+fn enumerate<S>(
+    order: &[usize],
+    root: &S,
+    steps: &mut Vec<Step>,
+    push: &mut impl FnMut(&S, Step) -> S,
+    visit: &mut impl FnMut(&S, &[Step]),
+) {
+    fn rec<S>(
+        order: &[usize],
+        level: usize,
+        last: usize,
+        state: &S,
+        steps: &mut Vec<Step>,
+        push: &mut impl FnMut(&S, Step) -> S,
+        visit: &mut impl FnMut(&S, &[Step]),
+    ) {
+        let Some(&i) = order.get(level) else { return };
+        // Skip place i.
+        rec(order, level + 1, last, state, steps, push, visit);
+        // Search through to i.
+        let s = Step::Search { from: last, to: i };
+        let through = push(state, s);
+        steps.push(s);
+        visit(&through, steps);
+        rec(order, level + 1, i, &through, steps, push, visit);
+        // Search to i and wait there.
+        let w = Step::Wait { place: i };
+        let waited = push(&through, w);
+        steps.push(w);
+        visit(&waited, steps);
+        rec(order, level + 1, i, &waited, steps, push, visit);
+        steps.pop();
+        steps.pop();
+    }
+    // Without W_0.
+    rec(order, 0, 0, root, steps, push, visit);
+    // With W_0.
+    let w0 = Step::Wait { place: 0 };
+    let s = push(root, w0);
+    steps.push(w0);
+    visit(&s, steps);
+    rec(order, 0, 0, &s, steps, push, visit);
+    steps.pop();
+}
+
+/// Wall-clock times of a plan, in milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Timings {
+    /// Help-location setup: snapping, the Dijkstra field, admissible cells.
+    pub setup: f64,
+    /// Paths between places and the actions along them.
+    pub paths: f64,
+    /// Place order.
+    pub tsp: f64,
+    /// Candidate analysis and choice.
+    pub analysis: f64,
+    /// Everything.
+    pub total: f64,
+}
+
+/// A plan: the chosen tree and everything it was made from.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The strategy.
+    pub strategy: Strategy,
+    /// The help location used.
+    pub help: Point,
+    /// The help location requested.
+    pub requested_help: Point,
+    /// The model's time bin.
+    pub bin: usize,
+    /// Visiting order of the places (indices ≥ 1) considered by the strategy.
+    pub order: Vec<usize>,
+    /// The chosen tree.
+    pub tree: SearchTree,
+    /// Number of candidate trees compared.
+    pub candidates: usize,
+    /// Places, paths and actions.
+    pub actions: ActionSet,
+    /// Warnings for the user.
+    pub warnings: Vec<String>,
+    /// Timings.
+    pub timings: Timings,
+}
+
+impl Plan {
+    /// The analysis inputs of every child of the tree, in order.
+    pub fn child_specs(&self) -> Vec<ChildSpec> {
+        self.tree
+            .steps
+            .iter()
+            .map(|&s| self.actions.child_spec(s))
+            .collect()
+    }
+}

@@ -1,0 +1,219 @@
+//! The planner on a synthetic 50 m × 25 m office: the paper's invariants over many help
+//! locations and random rate fields.
+
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::model::RateField;
+use person_search_core::planner::candidates::{DtmcAnalyser, ScheduleAnalyser};
+use person_search_core::planner::{HelpContext, Plan, PlannerError, PlannerParams, Step, Strategy};
+use person_search_core::planning::PlanningSpace;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A 50 m × 25 m floor at `res` m per cell: outer walls, a corridor along y = 12.5 with rooms
+/// above and below, doors 1.2 m wide.
+pub fn office(res: f64) -> OccupancyGrid {
+    let w = (50.0 / res).round() as usize;
+    let h = (25.0 / res).round() as usize;
+    let g = GridGeometry::new(w, h, res, [0.0, 0.0, 0.0]).unwrap();
+    let mut cells = vec![Occupancy::Free; w * h];
+    let wall = |x0: f64, y0: f64, x1: f64, y1: f64, cells: &mut Vec<Occupancy>| {
+        for j in 0..h {
+            for i in 0..w {
+                let c = g.cell_centre(i, j);
+                if c.x >= x0 && c.x <= x1 && c.y >= y0 && c.y <= y1 {
+                    cells[g.index(i, j)] = Occupancy::Occupied;
+                }
+            }
+        }
+    };
+    // Outer walls.
+    wall(0.0, 0.0, 50.0, 0.2, &mut cells);
+    wall(0.0, 24.8, 50.0, 25.0, &mut cells);
+    wall(0.0, 0.0, 0.2, 25.0, &mut cells);
+    wall(49.8, 0.0, 50.0, 25.0, &mut cells);
+    // Corridor walls at y = 10 and y = 15 with doors, and room dividers every 10 m.
+    for x0 in [0.0, 10.0, 20.0, 30.0, 40.0] {
+        wall(x0, 9.9, x0 + 4.0, 10.1, &mut cells);
+        wall(x0 + 5.2, 9.9, x0 + 10.0, 10.1, &mut cells);
+        wall(x0, 14.9, x0 + 6.0, 15.1, &mut cells);
+        wall(x0 + 7.2, 14.9, x0 + 10.0, 15.1, &mut cells);
+        if x0 > 0.0 {
+            wall(x0 - 0.1, 0.0, x0 + 0.1, 10.0, &mut cells);
+            wall(x0 - 0.1, 15.0, x0 + 0.1, 25.0, &mut cells);
+        }
+    }
+    OccupancyGrid::from_cells(g, cells).unwrap()
+}
+
+/// A rate field over the office (1 m cells): a background and a few hot spots, random.
+pub fn rates(seed: u64) -> RateField {
+    let g = GridGeometry::new(50, 25, 1.0, [0.0, 0.0, 0.0]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let spots: Vec<(Point, f64)> = (0..4)
+        .map(|_| {
+            (
+                Point::new(rng.random_range(2.0..48.0), rng.random_range(2.0..23.0)),
+                rng.random_range(0.002..0.02),
+            )
+        })
+        .collect();
+    let mut r = vec![0.0; g.len()];
+    for (k, v) in r.iter_mut().enumerate() {
+        let c = g.index_centre(k);
+        // 10 % of cells unobserved (rate 0 = not admissible).
+        if rng.random::<f64>() < 0.1 {
+            continue;
+        }
+        *v = 2e-4
+            + spots
+                .iter()
+                .map(|(p, a)| a * (-c.distance_sq(*p) / 8.0).exp())
+                .sum::<f64>();
+    }
+    RateField::new(g, 9, r)
+}
+
+fn free_point(space: &PlanningSpace, rng: &mut ChaCha8Rng) -> Point {
+    loop {
+        let p = Point::new(rng.random_range(0.5..49.5), rng.random_range(0.5..24.5));
+        if space.is_passable_at(p) {
+            return p;
+        }
+    }
+}
+
+/// Exact (schedule) and DTMC p_s,T(t_max) of a plan's tree.
+fn scores(plan: &Plan, params: &PlannerParams) -> (f64, f64) {
+    let specs = plan.child_specs();
+    let d = DtmcAnalyser::new(&specs, params.actions.t_max);
+    let mut ds = d.root();
+    let s = ScheduleAnalyser::new(params.actions.steps(), params.actions.dt);
+    let mut ss = s.root();
+    for c in &specs {
+        ds = d.push(&ds, c);
+        ss = s.push(&ss, &s.kernel(c));
+    }
+    (d.score(&ds).p_success, s.score(&ss).p_success)
+}
+
+#[test]
+fn invariants_over_many_help_locations() {
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    for case in 0..12u64 {
+        let field = rates(case);
+        let help = free_point(&space, &mut rng);
+        let ctx = HelpContext::new(&space, &field, help, &params).unwrap();
+        let psbt = ctx.plan(Strategy::Psbt, case).unwrap();
+        let exact = ctx.plan(Strategy::PsbtExact, case).unwrap();
+        let w = ctx.plan(Strategy::W, case).unwrap();
+        let nw = ctx.plan(Strategy::Nw, case).unwrap();
+        let (psbt_dtmc, psbt_exact) = scores(&psbt, &params);
+        let (_, exact_exact) = scores(&exact, &params);
+        let (w_dtmc, _) = scores(&w, &params);
+        // The wait-only tree is a candidate: PSBT never predicts less than W.
+        assert!(psbt_dtmc >= w_dtmc - 1e-12, "case {case}: {psbt_dtmc} < {w_dtmc}");
+        // psbt-exact maximises the exact value over the same candidates.
+        assert!(exact_exact >= psbt_exact - 1e-12, "case {case}");
+        // Same places and order for psbt, psbt-exact and nw.
+        assert_eq!(psbt.actions.places, exact.actions.places);
+        assert_eq!(psbt.order, nw.order);
+        let m = psbt.actions.places.len() - 1;
+        assert_eq!(psbt.candidates, 2 * 3usize.pow(m as u32) - 1, "case {case}");
+        // Places are reachable, at most 40 m away, at least r apart.
+        for (i, p) in psbt.actions.places.iter().enumerate().skip(1) {
+            assert!(p.distance <= 40.0 + 1e-9 && p.distance >= 2.0, "{p:?}");
+            assert!(space.is_passable_at(p.point));
+            for q in &psbt.actions.places[i + 1..] {
+                assert!(p.point.distance(q.point) >= 2.0);
+            }
+        }
+        // Every path is collision-free and joins its places.
+        for i in 0..=m {
+            for j in 0..=m {
+                if i != j {
+                    let path = psbt.actions.planned_path(i, j);
+                    assert!(path.grid.cells.iter().all(|&c| space.is_passable(c)));
+                    assert!(path.length > 0.0);
+                }
+            }
+        }
+        // The NW tree only searches.
+        assert!(nw.tree.steps.iter().all(|s| matches!(s, Step::Search { .. })));
+    }
+}
+
+#[test]
+fn greedy_baselines_go_to_their_maximum() {
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let field = rates(3);
+    let ctx = HelpContext::new(&space, &field, Point::new(25.0, 12.5), &params).unwrap();
+    let gm = ctx.plan(Strategy::Gm, 1).unwrap();
+    let best = ctx
+        .cells()
+        .iter()
+        .max_by(|a, b| a.rate.total_cmp(&b.rate))
+        .unwrap();
+    assert_eq!(gm.actions.places[1].point, best.point);
+    assert_eq!(
+        gm.tree.steps,
+        vec![Step::Search { from: 0, to: 1 }, Step::Wait { place: 1 }]
+    );
+    let gc = ctx.plan(Strategy::Gc, 1).unwrap();
+    // GC's place is no farther than GM's.
+    assert!(gc.actions.places[1].distance <= gm.actions.places[1].distance + 1e-9);
+}
+
+#[test]
+fn bad_help_locations_and_empty_models() {
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let field = rates(1);
+    // In the middle of a thick obstacle and outside the map.
+    let mut blocked = grid.cells().to_vec();
+    let g = *grid.geometry();
+    for j in 50..80 {
+        for i in 100..130 {
+            blocked[g.index(i, j)] = Occupancy::Occupied;
+        }
+    }
+    let grid2 = OccupancyGrid::from_cells(g, blocked).unwrap();
+    let space2 = PlanningSpace::new(&grid2, 0.3).unwrap();
+    let err = HelpContext::new(&space2, &field, Point::new(11.5, 6.5), &params).unwrap_err();
+    assert!(matches!(err, PlannerError::Help(_)), "{err}");
+    assert!(err.to_string().contains("help location"), "{err}");
+    let err = HelpContext::new(&space, &field, Point::new(80.0, 6.5), &params).unwrap_err();
+    assert!(err.to_string().contains("outside the map"), "{err}");
+    // A model grid that covers only half of the map.
+    let half = RateField::new(GridGeometry::new(25, 25, 1.0, [0.0; 3]).unwrap(), 0, vec![0.01; 625]);
+    let err = HelpContext::new(&space, &half, Point::new(5.0, 5.0), &params).unwrap_err();
+    assert!(matches!(err, PlannerError::Coverage { .. }), "{err}");
+    // No admissible cell: every strategy plans W with a warning.
+    let empty = RateField::new(GridGeometry::new(50, 25, 1.0, [0.0; 3]).unwrap(), 0, vec![0.0; 1250]);
+    let ctx = HelpContext::new(&space, &empty, Point::new(5.0, 5.0), &params).unwrap();
+    for s in Strategy::ALL {
+        let plan = ctx.plan(s, 1).unwrap();
+        assert_eq!(plan.tree.steps, vec![Step::Wait { place: 0 }], "{s}");
+        assert!(plan.warnings.iter().any(|w| w.contains("no admissible cell")), "{s}");
+    }
+}
+
+#[test]
+fn plans_are_deterministic_for_a_seed() {
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let field = rates(5);
+    let ctx = HelpContext::new(&space, &field, Point::new(3.0, 12.5), &params).unwrap();
+    for s in Strategy::ALL {
+        let a = ctx.plan(s, 11).unwrap();
+        let b = ctx.plan(s, 11).unwrap();
+        assert_eq!(a.tree, b.tree);
+        assert_eq!(a.actions.places, b.actions.places);
+    }
+}
