@@ -19,6 +19,8 @@ pub enum Command {
     /// Inspect ROS map_server maps.
     #[command(subcommand)]
     Map(MapCommand),
+    /// Analyse a behavior tree of SBT tuples: success and failure probability over time, mean times.
+    Analyze(crate::commands::analyze::AnalyzeArgs),
     /// Learn the people occurrence model from robot logs (or a fixed sensor's tracks).
     Learn(crate::commands::learn::LearnArgs),
     /// Import a public dataset: ETH/UCY or Edinburgh tracks, or the ATC rate grid.

@@ -1,5 +1,7 @@
 //! End-to-end tests of the `person-search` binary (one test binary, a module per command).
 
+mod analyze;
+mod btcpp;
 mod map;
 mod model_commands;
 mod util;

@@ -141,8 +141,7 @@ pub struct Tuple {
 /// The true law of an action on the time grid: `success[d]` and `failure[d]` are the
 /// probabilities that the action ends with that outcome in step d, i.e. in
 /// (t_{d−1}, t_d] of local time (`d = 0` is "at once"). The support ends where the action surely
-/// has ended, or at K = t_max/Δt, whichever is first (mass beyond K is dropped and reported by
-/// [`StepLaw::truncated`]).
+/// has ended, so the total mass is 1 ([`StepLaw::truncated`] reports any shortfall).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepLaw {
     /// Per-step success probabilities.
@@ -221,24 +220,20 @@ impl WaitAction {
         }
     }
 
-    /// True law: hazard μ_w until T′, failure exactly at T′.
+    /// True law: hazard μ_w until T′, failure exactly at T′ (reported in the step containing
+    /// T′). Total mass 1.
     pub fn law(&self, params: &ActionParams) -> StepLaw {
         let dt = params.dt;
-        let k_max = params.steps();
-        let end = self.timeout / dt;
         // The step in which T′ falls: (t_{D−1}, t_D].
-        let d_end = (end - 1e-12).ceil().max(1.0) as usize;
-        let last = d_end.min(k_max);
-        let mut success = vec![0.0; last + 1];
-        let mut failure = vec![0.0; last + 1];
+        let d_end = (self.timeout / dt - 1e-12).ceil().max(1.0) as usize;
+        let mut success = vec![0.0; d_end + 1];
+        let mut failure = vec![0.0; d_end + 1];
         for (d, s) in success.iter_mut().enumerate().skip(1) {
             let a = ((d - 1) as f64 * dt).min(self.timeout);
             let b = (d as f64 * dt).min(self.timeout);
             *s = (-self.mu_w * a).exp() - (-self.mu_w * b).exp();
         }
-        if d_end <= k_max {
-            failure[d_end] = (-self.mu_w * self.timeout).exp();
-        }
+        failure[d_end] = (-self.mu_w * self.timeout).exp();
         StepLaw { success, failure }
     }
 }
@@ -290,7 +285,7 @@ impl SearchAction {
             rates,
             return_distance: 0.0,
         };
-        let law = a.law_untruncated(params);
+        let law = a.law(params);
         let mut num = 0.0;
         let mut den = 0.0;
         for (d, &f) in law.success.iter().enumerate().skip(1) {
@@ -374,18 +369,9 @@ impl SearchAction {
         self.tuple(params).p_success <= self.validity_bound(params)
     }
 
-    /// True law, truncated at K = t_max/Δt.
-    pub fn law(&self, params: &ActionParams) -> StepLaw {
-        let mut law = self.law_untruncated(params);
-        let k = params.steps();
-        law.success.truncate(k + 1);
-        law.failure.truncate(k + 1);
-        law
-    }
-
     /// True law over the whole drive: competing hazards μ_k (finding) and v̄/l_fail (navigation)
-    /// per step; what survives to l/v̄ fails on arrival.
-    fn law_untruncated(&self, params: &ActionParams) -> StepLaw {
+    /// per step; what survives to l/v̄ fails on arrival. Total mass 1.
+    pub fn law(&self, params: &ActionParams) -> StepLaw {
         let dt = params.dt;
         let h = params.nav_hazard();
         let duration = self.duration(params);
@@ -443,7 +429,7 @@ impl ReturnAction {
         }
     }
 
-    /// True law: navigation hazard until d/v̄, success at d/v̄.
+    /// True law: navigation hazard until d/v̄, success at d/v̄. Total mass 1.
     pub fn law(&self, params: &ActionParams) -> StepLaw {
         if self.is_instant() {
             return StepLaw {
@@ -455,17 +441,14 @@ impl ReturnAction {
         let h = params.nav_hazard();
         let duration = self.distance / params.speed;
         let d_end = (duration / dt - 1e-12).ceil().max(1.0) as usize;
-        let last = d_end.min(params.steps());
-        let mut success = vec![0.0; last + 1];
-        let mut failure = vec![0.0; last + 1];
+        let mut success = vec![0.0; d_end + 1];
+        let mut failure = vec![0.0; d_end + 1];
         for (d, f) in failure.iter_mut().enumerate().skip(1) {
             let a = (d - 1) as f64 * dt;
             let b = (d as f64 * dt).min(duration);
             *f = (-h * a).exp() - (-h * b).exp();
         }
-        if d_end == last {
-            success[d_end] = (-h * duration).exp();
-        }
+        success[d_end] = (-h * duration).exp();
         StepLaw { success, failure }
     }
 }
@@ -549,7 +532,11 @@ mod tests {
         assert_eq!(s.points.len(), 41);
         assert!((1.0 / s.nu(&p) - 33.333_333_333).abs() < 1e-6);
         let t = s.tuple(&p);
-        assert!((t.p_success - 0.283_468_689).abs() < 1e-6, "{}", t.p_success);
+        assert!(
+            (t.p_success - 0.283_468_689).abs() < 1e-6,
+            "{}",
+            t.p_success
+        );
         assert!((s.validity_bound(&p) - 0.846_481_724_9).abs() < 1e-9);
         assert!(s.is_valid(&p));
         assert!((1.0 / t.mu.unwrap() - 230.258_509_3).abs() < 1e-6);
@@ -577,7 +564,11 @@ mod tests {
         // Return distance = distance back along the path to x = 0.
         let s = SearchAction::new(0, 1, &straight(10.0), &Const(0.1), &p, &|q: Point| q.x);
         // Early finds dominate with this rate: the expected distance is well below 5 m.
-        assert!(s.return_distance > 0.5 && s.return_distance < 4.0, "{}", s.return_distance);
+        assert!(
+            s.return_distance > 0.5 && s.return_distance < 4.0,
+            "{}",
+            s.return_distance
+        );
         let none = SearchAction::new(0, 1, &straight(10.0), &Const(0.0), &p, &|q: Point| q.x);
         assert_eq!(none.return_distance, 10.0);
         assert_eq!(none.tuple(&p).mu, None);
@@ -617,7 +608,11 @@ mod tests {
 
     #[test]
     fn polyline_sampling() {
-        let pl = vec![Point::new(0.0, 0.0), Point::new(3.0, 0.0), Point::new(3.0, 4.0)];
+        let pl = vec![
+            Point::new(0.0, 0.0),
+            Point::new(3.0, 0.0),
+            Point::new(3.0, 4.0),
+        ];
         assert_eq!(polyline_length(&pl), 7.0);
         assert_eq!(point_at(&pl, 5.0), Point::new(3.0, 2.0));
         assert_eq!(point_at(&pl, 9.0), Point::new(3.0, 4.0));

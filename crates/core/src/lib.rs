@@ -26,4 +26,5 @@ pub mod grid;
 pub mod model;
 pub mod planner;
 pub mod planning;
+pub mod runtime;
 pub mod tsp;

@@ -433,14 +433,27 @@ mod tests {
                 equal += 1;
             }
         }
-        assert!(equal >= 95, "GA within 1 % of optimal in {equal} of {runs} cases");
+        assert!(
+            equal >= 95,
+            "GA within 1 % of optimal in {equal} of {runs} cases"
+        );
     }
 
     #[test]
     fn genetic_is_deterministic_for_a_seed() {
         let tsp = random_instance(9, 5, false);
-        let a = genetic(&tsp, &GaParams::default(), &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
-        let b = genetic(&tsp, &GaParams::default(), &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+        let a = genetic(
+            &tsp,
+            &GaParams::default(),
+            &mut ChaCha8Rng::seed_from_u64(3),
+        )
+        .unwrap();
+        let b = genetic(
+            &tsp,
+            &GaParams::default(),
+            &mut ChaCha8Rng::seed_from_u64(3),
+        )
+        .unwrap();
         assert_eq!(a, b);
     }
 

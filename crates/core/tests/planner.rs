@@ -114,7 +114,10 @@ fn invariants_over_many_help_locations() {
         let (_, exact_exact) = scores(&exact, &params);
         let (w_dtmc, _) = scores(&w, &params);
         // The wait-only tree is a candidate: PSBT never predicts less than W.
-        assert!(psbt_dtmc >= w_dtmc - 1e-12, "case {case}: {psbt_dtmc} < {w_dtmc}");
+        assert!(
+            psbt_dtmc >= w_dtmc - 1e-12,
+            "case {case}: {psbt_dtmc} < {w_dtmc}"
+        );
         // psbt-exact maximises the exact value over the same candidates.
         assert!(exact_exact >= psbt_exact - 1e-12, "case {case}");
         // Same places and order for psbt, psbt-exact and nw.
@@ -141,7 +144,12 @@ fn invariants_over_many_help_locations() {
             }
         }
         // The NW tree only searches.
-        assert!(nw.tree.steps.iter().all(|s| matches!(s, Step::Search { .. })));
+        assert!(
+            nw.tree
+                .steps
+                .iter()
+                .all(|s| matches!(s, Step::Search { .. }))
+        );
     }
 }
 
@@ -190,16 +198,29 @@ fn bad_help_locations_and_empty_models() {
     let err = HelpContext::new(&space, &field, Point::new(80.0, 6.5), &params).unwrap_err();
     assert!(err.to_string().contains("outside the map"), "{err}");
     // A model grid that covers only half of the map.
-    let half = RateField::new(GridGeometry::new(25, 25, 1.0, [0.0; 3]).unwrap(), 0, vec![0.01; 625]);
+    let half = RateField::new(
+        GridGeometry::new(25, 25, 1.0, [0.0; 3]).unwrap(),
+        0,
+        vec![0.01; 625],
+    );
     let err = HelpContext::new(&space, &half, Point::new(5.0, 5.0), &params).unwrap_err();
     assert!(matches!(err, PlannerError::Coverage { .. }), "{err}");
     // No admissible cell: every strategy plans W with a warning.
-    let empty = RateField::new(GridGeometry::new(50, 25, 1.0, [0.0; 3]).unwrap(), 0, vec![0.0; 1250]);
+    let empty = RateField::new(
+        GridGeometry::new(50, 25, 1.0, [0.0; 3]).unwrap(),
+        0,
+        vec![0.0; 1250],
+    );
     let ctx = HelpContext::new(&space, &empty, Point::new(5.0, 5.0), &params).unwrap();
     for s in Strategy::ALL {
         let plan = ctx.plan(s, 1).unwrap();
         assert_eq!(plan.tree.steps, vec![Step::Wait { place: 0 }], "{s}");
-        assert!(plan.warnings.iter().any(|w| w.contains("no admissible cell")), "{s}");
+        assert!(
+            plan.warnings
+                .iter()
+                .any(|w| w.contains("no admissible cell")),
+            "{s}"
+        );
     }
 }
 

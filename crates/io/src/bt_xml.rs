@@ -24,6 +24,8 @@
 
 use std::io::Cursor;
 
+use person_search_core::planner::{Plan, Step};
+
 use quick_xml::Reader;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
@@ -145,6 +147,76 @@ pub fn pose_value(x: f64, y: f64, yaw: f64) -> String {
     format!("{x:.3};{y:.3};{yaw:.4}")
 }
 
+/// The leaf name used in exported trees for a step (`W_P2`, `S_P0_P2`).
+pub fn step_name(plan: &Plan, step: Step) -> String {
+    let id = |k: usize| plan.actions.places[k].id.as_str();
+    match step {
+        Step::Wait { place } => format!("W_{}", id(place)),
+        Step::Search { from, to } => format!("S_{}_{}", id(from), id(to)),
+    }
+}
+
+/// Name of the return leaf.
+pub const RETURN_NAME: &str = "R_P0";
+
+/// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)` (SPEC §5, §10;
+/// the return is the plain single leaf: the robot drives back from wherever it found the
+/// person). Waits face yaw 0; a search's goal faces along the path's last segment.
+pub fn from_plan(plan: &Plan) -> XmlNode {
+    let places = &plan.actions.places;
+    let mut children = Vec::new();
+    for &step in &plan.tree.steps {
+        let name = Some(step_name(plan, step));
+        match step {
+            Step::Wait { place } => {
+                let p = places[place].point;
+                let w = &plan.actions.waits[place];
+                children.push(XmlNode::Action {
+                    id: "WaitForPerson".into(),
+                    name,
+                    ports: vec![
+                        ("place".into(), places[place].id.clone()),
+                        ("pose".into(), pose_value(p.x, p.y, 0.0)),
+                        ("timeout".into(), format!("{:.3}", w.timeout)),
+                    ],
+                });
+            }
+            Step::Search { from, to } => {
+                let pts = plan.actions.path(from, to);
+                let goal = places[to].point;
+                let yaw = match pts.as_slice() {
+                    [.., a, b] => (b.y - a.y).atan2(b.x - a.x),
+                    _ => 0.0,
+                };
+                children.push(XmlNode::Action {
+                    id: "SearchPath".into(),
+                    name,
+                    ports: vec![
+                        ("from".into(), places[from].id.clone()),
+                        ("to".into(), places[to].id.clone()),
+                        ("goal".into(), pose_value(goal.x, goal.y, yaw)),
+                    ],
+                });
+            }
+        }
+    }
+    let help = places[0].point;
+    XmlNode::Sequence {
+        name: Some("PersonSearch".into()),
+        children: vec![
+            XmlNode::Fallback {
+                name: Some("FindPerson".into()),
+                children,
+            },
+            XmlNode::Action {
+                id: "ReturnTo".into(),
+                name: Some(RETURN_NAME.into()),
+                ports: vec![("goal".into(), pose_value(help.x, help.y, 0.0))],
+            },
+        ],
+    }
+}
+
 /// Errors reading an exported tree back.
 #[derive(Debug, Error)]
 pub enum XmlError {
@@ -156,36 +228,33 @@ pub enum XmlError {
     Structure(String),
 }
 
-fn io_err(e: std::io::Error) -> String {
-    e.to_string()
-}
-
 /// Writes the tree as a BehaviorTree.CPP v4 document (UTF-8, deterministic bytes). `comment`,
 /// when given, is written as an XML comment after the declaration (e.g. provenance).
 pub fn write_tree(root: &XmlNode, comment: Option<&str>) -> Vec<u8> {
     let mut w = Writer::new_with_indent(Cursor::new(Vec::new()), b' ', 2);
     let r: Result<(), String> = (|| {
         w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         if let Some(c) = comment {
             // "--" is not allowed inside a comment.
             let safe = c.replace("--", "- -");
             w.write_event(Event::Comment(BytesText::from_escaped(format!(" {safe} "))))
-                .map_err(io_err)?;
+                .map_err(|e| e.to_string())?;
         }
         let mut start = BytesStart::new("root");
         start.push_attribute(("BTCPP_format", "4"));
         start.push_attribute(("main_tree_to_execute", MAIN_TREE));
-        w.write_event(Event::Start(start)).map_err(io_err)?;
+        w.write_event(Event::Start(start))
+            .map_err(|e| e.to_string())?;
         let mut bt = BytesStart::new("BehaviorTree");
         bt.push_attribute(("ID", MAIN_TREE));
-        w.write_event(Event::Start(bt)).map_err(io_err)?;
+        w.write_event(Event::Start(bt)).map_err(|e| e.to_string())?;
         write_node(&mut w, root)?;
         w.write_event(Event::End(BytesEnd::new("BehaviorTree")))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         write_models(&mut w)?;
         w.write_event(Event::End(BytesEnd::new("root")))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         Ok(())
     })();
     // Writing to memory cannot fail.
@@ -207,12 +276,12 @@ fn write_node(w: &mut Writer<Cursor<Vec<u8>>>, node: &XmlNode) -> Result<(), Str
             if let Some(n) = name {
                 s.push_attribute(("name", n.as_str()));
             }
-            w.write_event(Event::Start(s)).map_err(io_err)?;
+            w.write_event(Event::Start(s)).map_err(|e| e.to_string())?;
             for c in children {
                 write_node(w, c)?;
             }
             w.write_event(Event::End(BytesEnd::new(tag)))
-                .map_err(io_err)?;
+                .map_err(|e| e.to_string())?;
         }
         XmlNode::Action { id, name, ports } => {
             let mut s = BytesStart::new(id.as_str());
@@ -222,7 +291,7 @@ fn write_node(w: &mut Writer<Cursor<Vec<u8>>>, node: &XmlNode) -> Result<(), Str
             for (k, v) in ports {
                 s.push_attribute((k.as_str(), v.as_str()));
             }
-            w.write_event(Event::Empty(s)).map_err(io_err)?;
+            w.write_event(Event::Empty(s)).map_err(|e| e.to_string())?;
         }
     }
     Ok(())
@@ -230,32 +299,32 @@ fn write_node(w: &mut Writer<Cursor<Vec<u8>>>, node: &XmlNode) -> Result<(), Str
 
 fn write_models(w: &mut Writer<Cursor<Vec<u8>>>) -> Result<(), String> {
     w.write_event(Event::Start(BytesStart::new("TreeNodesModel")))
-        .map_err(io_err)?;
+        .map_err(|e| e.to_string())?;
     for m in NODE_MODELS {
         let mut s = BytesStart::new("Action");
         s.push_attribute(("ID", m.id));
-        w.write_event(Event::Start(s)).map_err(io_err)?;
+        w.write_event(Event::Start(s)).map_err(|e| e.to_string())?;
         for p in m.ports {
             let mut ps = BytesStart::new("input_port");
             ps.push_attribute(("name", p.name));
             ps.push_attribute(("type", p.kind));
-            w.write_event(Event::Start(ps)).map_err(io_err)?;
+            w.write_event(Event::Start(ps)).map_err(|e| e.to_string())?;
             w.write_event(Event::Text(BytesText::new(p.doc)))
-                .map_err(io_err)?;
+                .map_err(|e| e.to_string())?;
             w.write_event(Event::End(BytesEnd::new("input_port")))
-                .map_err(io_err)?;
+                .map_err(|e| e.to_string())?;
         }
         w.write_event(Event::Start(BytesStart::new("description")))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         w.write_event(Event::Text(BytesText::new(m.doc)))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         w.write_event(Event::End(BytesEnd::new("description")))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
         w.write_event(Event::End(BytesEnd::new("Action")))
-            .map_err(io_err)?;
+            .map_err(|e| e.to_string())?;
     }
     w.write_event(Event::End(BytesEnd::new("TreeNodesModel")))
-        .map_err(io_err)?;
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 
@@ -305,9 +374,8 @@ pub fn read_tree(text: &str) -> Result<ReadTree, XmlError> {
         }
         Ok(out)
     };
-    let get = |a: &[(String, String)], k: &str| {
-        a.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone())
-    };
+    let get =
+        |a: &[(String, String)], k: &str| a.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone());
     loop {
         let ev = reader.read_event().map_err(syn)?;
         let (empty, e) = match &ev {
@@ -361,9 +429,8 @@ pub fn read_tree(text: &str) -> Result<ReadTree, XmlError> {
                     }
                 }
                 "input_port" | "output_port" | "inout_port" => {
-                    let name = get(&a, "name").ok_or_else(|| {
-                        XmlError::Structure("a port model without name".into())
-                    })?;
+                    let name = get(&a, "name")
+                        .ok_or_else(|| XmlError::Structure("a port model without name".into()))?;
                     if let Some(m) = model.as_mut() {
                         m.1.push((name, get(&a, "type").unwrap_or_default()));
                     }
@@ -397,7 +464,9 @@ pub fn read_tree(text: &str) -> Result<ReadTree, XmlError> {
             }
             _ => {
                 if stack.is_empty() {
-                    return Err(XmlError::Structure(format!("<{tag}> outside a BehaviorTree")));
+                    return Err(XmlError::Structure(format!(
+                        "<{tag}> outside a BehaviorTree"
+                    )));
                 }
                 let name = get(&a, "name");
                 let ports = a.into_iter().filter(|(k, _)| k != "name").collect();
@@ -407,7 +476,9 @@ pub fn read_tree(text: &str) -> Result<ReadTree, XmlError> {
                     ports,
                 };
                 if !empty {
-                    return Err(XmlError::Structure(format!("<{tag}> must have no children")));
+                    return Err(XmlError::Structure(format!(
+                        "<{tag}> must have no children"
+                    )));
                 }
                 push_child(&mut stack, node)?;
             }
@@ -419,8 +490,8 @@ pub fn read_tree(text: &str) -> Result<ReadTree, XmlError> {
             "BTCPP_format is {format:?}, expected \"4\""
         )));
     }
-    let main = main
-        .ok_or_else(|| XmlError::Structure("no main_tree_to_execute attribute".into()))?;
+    let main =
+        main.ok_or_else(|| XmlError::Structure("no main_tree_to_execute attribute".into()))?;
     let (_, mut children) = trees
         .into_iter()
         .find(|(id, _)| *id == main)
@@ -510,7 +581,11 @@ mod tests {
                         leaf(
                             "SearchPath",
                             "S_0_1",
-                            &[("from", "P0"), ("to", "P1 <&>"), ("goal", "4.000;2.000;0.0000")],
+                            &[
+                                ("from", "P0"),
+                                ("to", "P1 <&>"),
+                                ("goal", "4.000;2.000;0.0000"),
+                            ],
                         ),
                     ],
                 },
@@ -540,17 +615,35 @@ mod tests {
             ]
         );
         // Deterministic bytes.
-        assert_eq!(write_tree(&example(), Some("made by a test -- with dashes")), bytes);
+        assert_eq!(
+            write_tree(&example(), Some("made by a test -- with dashes")),
+            bytes
+        );
     }
 
     #[test]
     fn reader_refuses_what_btcpp_would() {
         let good = String::from_utf8(write_tree(&example(), None)).unwrap();
         let cases = [
-            (good.replace("BTCPP_format=\"4\"", "BTCPP_format=\"3\""), "BTCPP_format"),
-            (good.replace("main_tree_to_execute=\"PersonSearch\"", "main_tree_to_execute=\"X\""), "no <BehaviorTree"),
-            (good.replace("<ReturnTo name=\"R\"", "<ReturnTo name=\"R\" speed=\"1\""), "does not declare"),
-            (good.replace("<ReturnTo name=\"R\"", "<GoHome name=\"R\""), "not declared"),
+            (
+                good.replace("BTCPP_format=\"4\"", "BTCPP_format=\"3\""),
+                "BTCPP_format",
+            ),
+            (
+                good.replace(
+                    "main_tree_to_execute=\"PersonSearch\"",
+                    "main_tree_to_execute=\"X\"",
+                ),
+                "no <BehaviorTree",
+            ),
+            (
+                good.replace("<ReturnTo name=\"R\"", "<ReturnTo name=\"R\" speed=\"1\""),
+                "does not declare",
+            ),
+            (
+                good.replace("<ReturnTo name=\"R\"", "<GoHome name=\"R\""),
+                "not declared",
+            ),
             (good.replace("</BehaviorTree>", ""), "malformed"),
         ];
         for (text, want) in cases {

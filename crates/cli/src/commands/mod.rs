@@ -1,5 +1,6 @@
 //! One module per subcommand: load inputs (io), run the library (core), write outputs.
 
+pub mod analyze;
 pub mod import;
 pub mod learn;
 mod map;
@@ -13,6 +14,7 @@ use crate::args::{Cli, Command, MapCommand};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Map(MapCommand::Info(a)) => map::info(&a),
+        Command::Analyze(a) => analyze::run(&a),
         Command::Learn(a) => learn::run(&a),
         Command::Import(c) => import::run(&c),
         Command::Model(model::ModelCommand::Info(a)) => model::info(&a),

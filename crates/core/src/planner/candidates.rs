@@ -118,7 +118,8 @@ impl PathStats {
 
     /// μ_T = 1/MTTS (0 when success is impossible).
     pub fn mu(&self) -> f64 {
-        self.mtts().map_or(0.0, |t| if t > 0.0 { 1.0 / t } else { f64::INFINITY })
+        self.mtts()
+            .map_or(0.0, |t| if t > 0.0 { 1.0 / t } else { f64::INFINITY })
     }
 }
 
@@ -378,6 +379,10 @@ impl ScheduleAnalyser {
 }
 
 #[cfg(test)]
+#[expect(
+    clippy::needless_range_loop,
+    reason = "the reference computations are dense matrix and convolution loops, clearer with indices"
+)]
 mod tests {
     use super::*;
 
@@ -429,8 +434,16 @@ mod tests {
             let rk = 2 * k + 1;
             let lam = 1.0 / sojourn(&c.tuple);
             let fail_to = if k + 1 < m { 2 * (k + 1) } else { f_abs };
-            let succ_to = if sojourn(&c.ret_tuple) > 0.0 { rk } else { s_abs };
-            let p_ret = if succ_to == s_abs { c.ret_tuple.p_success } else { 1.0 };
+            let succ_to = if sojourn(&c.ret_tuple) > 0.0 {
+                rk
+            } else {
+                s_abs
+            };
+            let p_ret = if succ_to == s_abs {
+                c.ret_tuple.p_success
+            } else {
+                1.0
+            };
             g[ck][succ_to] += c.tuple.p_success * lam * p_ret;
             g[ck][f_abs] += c.tuple.p_success * lam * (1.0 - p_ret);
             g[ck][fail_to] += c.tuple.p_failure * lam;
@@ -581,17 +594,25 @@ mod tests {
     #[test]
     fn schedule_prefix_sharing_matches_direct_convolution() {
         let pool = [
-            law_child(vec![0.0, 0.1, 0.2, 0.1], vec![0.0, 0.0, 0.1, 0.5], (vec![1.0], vec![0.0])),
+            law_child(
+                vec![0.0, 0.1, 0.2, 0.1],
+                vec![0.0, 0.0, 0.1, 0.5],
+                (vec![1.0], vec![0.0]),
+            ),
             law_child(
                 vec![0.0, 0.05, 0.05, 0.05, 0.05, 0.05],
                 vec![0.0, 0.01, 0.01, 0.01, 0.01, 0.71],
                 (vec![0.0, 0.0, 0.0, 0.9], vec![0.0, 0.04, 0.03, 0.03]),
             ),
-            law_child(vec![0.0; 9], {
-                let mut f = vec![0.0; 9];
-                f[8] = 1.0;
-                f
-            }, (vec![0.0, 0.95], vec![0.0, 0.05])),
+            law_child(
+                vec![0.0; 9],
+                {
+                    let mut f = vec![0.0; 9];
+                    f[8] = 1.0;
+                    f
+                },
+                (vec![0.0, 0.95], vec![0.0, 0.05]),
+            ),
         ];
         let k = 20;
         let an = ScheduleAnalyser::new(k, 1.0);

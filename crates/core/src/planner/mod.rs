@@ -26,10 +26,10 @@ use thiserror::Error;
 use crate::actions::{ActionParams, ReturnAction, SearchAction, WaitAction};
 use crate::grid::Point;
 use crate::model::RateField;
-use crate::planning::{AStar, DistanceField, PlanError, PlanningSpace, PlannedPath, Snapped};
+use crate::planning::{AStar, DistanceField, PlanError, PlannedPath, PlanningSpace, Snapped};
 use crate::tsp::{self, GaParams, OpenTsp};
 
-use candidates::{ChildSpec, DtmcAnalyser, Score, ScheduleAnalyser};
+use candidates::{ChildSpec, DtmcAnalyser, ScheduleAnalyser, Score};
 use places::{AdmissibleCell, admissible_cells, sample_places, sample_uniform};
 
 /// How the place order is found.
@@ -203,7 +203,10 @@ impl PlannerParams {
         if self.n_lambda == 0 {
             return Err("n_lambda = 0 (expected at least 1)".into());
         }
-        for (name, v) in [("max_distance", self.max_distance), ("max_snap", self.max_snap)] {
+        for (name, v) in [
+            ("max_distance", self.max_distance),
+            ("max_snap", self.max_snap),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} = {v} (expected a number of metres >= 0)"));
             }
@@ -460,9 +463,8 @@ impl<'a> HelpContext<'a> {
                     let mut top: Vec<&AdmissibleCell> = self.cells.iter().collect();
                     top.sort_by(|a, b| b.rate.total_cmp(&a.rate).then(a.cell.cmp(&b.cell)));
                     top.truncate(p.n_lambda);
-                    top.into_iter().min_by(|a, b| {
-                        a.distance.total_cmp(&b.distance).then(a.cell.cmp(&b.cell))
-                    })
+                    top.into_iter()
+                        .min_by(|a, b| a.distance.total_cmp(&b.distance).then(a.cell.cmp(&b.cell)))
                 };
                 let mut places = vec![self.help_place()];
                 // A maximum within r of the help location is watched by waiting there.
@@ -515,10 +517,7 @@ impl<'a> HelpContext<'a> {
                 if order.is_empty() {
                     (SearchTree::wait_only(), 1)
                 } else {
-                    let steps = vec![
-                        Step::Search { from: 0, to: 1 },
-                        Step::Wait { place: 1 },
-                    ];
+                    let steps = vec![Step::Search { from: 0, to: 1 }, Step::Wait { place: 1 }];
                     (SearchTree { steps }, 1)
                 }
             }
@@ -864,10 +863,8 @@ impl ActionSet {
             }
             Engine::Schedule => {
                 let an = ScheduleAnalyser::new(params.actions.steps(), params.actions.dt);
-                let kernels: Vec<(Step, candidates::ChildKernel)> = specs
-                    .iter()
-                    .map(|(s, c)| (*s, an.kernel(c)))
-                    .collect();
+                let kernels: Vec<(Step, candidates::ChildKernel)> =
+                    specs.iter().map(|(s, c)| (*s, an.kernel(c))).collect();
                 let kernel = |s: Step| {
                     &kernels
                         .iter()

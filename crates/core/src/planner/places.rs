@@ -47,7 +47,12 @@ pub fn admissible_cells(
             .or_else(|| {
                 // The nearest reachable free point within the model cell's square.
                 space
-                    .snap("place", centre, half * std::f64::consts::SQRT_2, Some(region))
+                    .snap(
+                        "place",
+                        centre,
+                        half * std::f64::consts::SQRT_2,
+                        Some(region),
+                    )
                     .ok()
                     .filter(|s| mg.index_of(s.point) == Some(cell))
                     .map(|s| (s.cell, s.point))
@@ -173,7 +178,9 @@ mod tests {
 
     #[test]
     fn sampling_is_deterministic_and_bounded() {
-        let cells: Vec<_> = (0..30).map(|k| cell(k, 3.0 * k as f64, 1.0 + k as f64)).collect();
+        let cells: Vec<_> = (0..30)
+            .map(|k| cell(k, 3.0 * k as f64, 1.0 + k as f64))
+            .collect();
         let a = sample_places(&cells, 6, 2.0, &mut ChaCha8Rng::seed_from_u64(1));
         let b = sample_places(&cells, 6, 2.0, &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(a, b);
