@@ -29,6 +29,9 @@ pub enum Command {
     /// Inspect a people model: info, query a point, render a heat map.
     #[command(subcommand)]
     Model(crate::commands::model::ModelCommand),
+    /// The built-in demo world: a university ground floor, its people and a patrolling robot.
+    #[command(subcommand)]
+    World(crate::commands::world::WorldCommand),
 }
 
 /// `person-search map ...`

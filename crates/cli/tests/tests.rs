@@ -5,3 +5,4 @@ mod btcpp;
 mod map;
 mod model_commands;
 mod util;
+mod world;

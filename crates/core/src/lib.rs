@@ -6,6 +6,8 @@
 //! - [`model`]: the people occurrence model (Gamma–Poisson rates per cell and time bin) and
 //!   learning it from robot logs or fixed sensors;
 //! - [`planning`]: the inflated planning space, A* paths and Dijkstra distance fields.
+//! - [`world`]: the built-in demo world (a university ground floor), its truth people process
+//!   and a patrolling robot that logs poses and people tracks.
 //!
 //! ```
 //! use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
@@ -28,3 +30,4 @@ pub mod planner;
 pub mod planning;
 pub mod runtime;
 pub mod tsp;
+pub mod world;

@@ -2,7 +2,7 @@
 //!
 //! File formats of person-search: ROS `map_server` maps ([`map`]), image decoding ([`image`])
 //! and atomic output ([`atomic`]); robot logs as CSV ([`logs`]), dataset importers ([`import`])
-//! and the people model file ([`model_file`]).
+//! and the people model file ([`model_file`]); the demo world's files ([`world`]).
 
 pub mod atomic;
 pub mod bt_xml;
@@ -11,3 +11,4 @@ pub mod import;
 pub mod logs;
 pub mod map;
 pub mod model_file;
+pub mod world;

@@ -5,3 +5,4 @@ mod logs;
 mod map;
 mod model_file;
 mod util;
+mod world;

@@ -5,6 +5,7 @@ pub mod import;
 pub mod learn;
 mod map;
 pub mod model;
+pub mod world;
 
 use anyhow::Result;
 
@@ -20,5 +21,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Model(model::ModelCommand::Info(a)) => model::info(&a),
         Command::Model(model::ModelCommand::Query(a)) => model::query(&a),
         Command::Model(model::ModelCommand::Render(a)) => model::render(&a),
+        Command::World(c) => world::run(&c),
     }
 }
