@@ -26,6 +26,10 @@ pub enum Command {
     /// Import a public dataset: ETH/UCY or Edinburgh tracks, or the ATC rate grid.
     #[command(subcommand)]
     Import(crate::commands::import::ImportCommand),
+    /// Plan the search tree for a help location: tree.xml (BehaviorTree.CPP), plan.json, plan.svg.
+    Plan(crate::commands::plan::PlanArgs),
+    /// Print the default configuration (TOML) to start a config file from.
+    Config,
     /// Inspect a people model: info, query a point, render a heat map.
     #[command(subcommand)]
     Model(crate::commands::model::ModelCommand),

@@ -4,5 +4,6 @@ mod analyze;
 mod btcpp;
 mod map;
 mod model_commands;
+mod plan;
 mod util;
 mod world;

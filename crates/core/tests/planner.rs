@@ -238,3 +238,33 @@ fn plans_are_deterministic_for_a_seed() {
         assert_eq!(a.actions.places, b.actions.places);
     }
 }
+
+#[test]
+fn incremental_analysers_agree_with_the_sbt_engines() {
+    use person_search_sbt::Engine;
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for case in 0..6u64 {
+        let field = rates(100 + case);
+        let help = free_point(&space, &mut rng);
+        let ctx = HelpContext::new(&space, &field, help, &params).unwrap();
+        for s in Strategy::ALL {
+            let plan = ctx.plan(s, case).unwrap();
+            let (dtmc, exact) = scores(&plan, &params);
+            let a = plan.analyse(Engine::Dtmc).unwrap();
+            let b = plan.analyse(Engine::Schedule).unwrap();
+            assert!(
+                (a.curves.final_success() - dtmc).abs() < 1e-9,
+                "{s} case {case}: sbt dtmc {} vs incremental {dtmc}",
+                a.curves.final_success()
+            );
+            assert!(
+                (b.curves.final_success() - exact).abs() < 1e-12,
+                "{s} case {case}: sbt schedule {} vs incremental {exact}",
+                b.curves.final_success()
+            );
+        }
+    }
+}

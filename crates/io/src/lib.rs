@@ -6,9 +6,11 @@
 
 pub mod atomic;
 pub mod bt_xml;
+pub mod config;
 pub mod image;
 pub mod import;
 pub mod logs;
 pub mod map;
 pub mod model_file;
+pub mod plan_file;
 pub mod world;

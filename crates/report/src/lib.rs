@@ -3,7 +3,9 @@
 //! Pictures and pages of person-search: SVG maps, heat maps and plots, and the HTML report.
 //!
 //! - [`svg`]: a tiny deterministic SVG builder;
-//! - [`heatmap`]: rate heat maps of the people model over an occupancy map.
+//! - [`heatmap`]: rate heat maps of the people model over an occupancy map;
+//! - [`plan_svg`]: the picture of a plan (route, waits, places over the heat map).
 
 pub mod heatmap;
+pub mod plan_svg;
 pub mod svg;

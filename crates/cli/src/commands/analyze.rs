@@ -9,11 +9,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
-use person_search_sbt::json::parse_tree;
+use person_search_sbt::json::{parse_tree, tree_from_value};
 use person_search_sbt::{
     Analysis, Averaging, Composition, Engine, LeafLaw, MonteCarloOptions, TimeGrid, Tuple, analyze,
     compose, mu_t,
 };
+use person_search_sbt::{Flat, Tree};
 use serde::Serialize;
 
 use crate::output::json_text;
@@ -201,14 +202,80 @@ fn engine_out(analysis: &Analysis, mu_t: Option<f64>) -> EngineOut {
     }
 }
 
+/// The routed chain of a `Sequence(Fallback(c_1..c_N), R)` whose return leaf `R` carries
+/// `routes` (one `{after, distance, p_success, mu, nu}` per child, as `plan.json` writes them),
+/// or `None` for any other tree.
+fn routed(
+    tree: &Tree<person_search_sbt::JsonLeaf>,
+) -> Result<Option<Flat<person_search_sbt::JsonLeaf>>> {
+    let Tree::Sequence(top) = tree else {
+        return Ok(None);
+    };
+    let [Tree::Fallback(children), Tree::Leaf(ret)] = top.as_slice() else {
+        return Ok(None);
+    };
+    let Some(routes) = ret.extra.get("routes") else {
+        return Ok(None);
+    };
+    let routes = routes
+        .as_array()
+        .ok_or_else(|| anyhow!("children[1].routes: expected a list of routes"))?;
+    if routes.len() != children.len() {
+        bail!(
+            "children[1].routes: {} routes for {} fallback children (expected one per child)",
+            routes.len(),
+            children.len()
+        );
+    }
+    let mut pairs = Vec::with_capacity(routes.len());
+    for (k, (child, route)) in children.iter().zip(routes).enumerate() {
+        let Tree::Leaf(c) = child else {
+            bail!("children[0].children[{k}]: a routed return needs leaf children");
+        };
+        let obj = route
+            .as_object()
+            .ok_or_else(|| anyhow!("children[1].routes[{k}]: expected an object"))?;
+        let instant = obj.get("mu").is_none_or(serde_json::Value::is_null)
+            && obj.get("nu").is_none_or(serde_json::Value::is_null);
+        let mut leaf = serde_json::Map::new();
+        leaf.insert(
+            "type".into(),
+            (if instant { "condition" } else { "action" }).into(),
+        );
+        leaf.insert("name".into(), format!("{}#route{k}", ret.name).into());
+        for key in ["p_success", "mu", "nu"] {
+            if let Some(v) = obj.get(key)
+                && !(instant && key != "p_success")
+            {
+                leaf.insert(key.into(), v.clone());
+            }
+        }
+        let Tree::Leaf(r) = tree_from_value(&serde_json::Value::Object(leaf))
+            .map_err(|e| anyhow!("children[1].routes[{k}]: {e}"))?
+        else {
+            bail!("children[1].routes[{k}]: expected a leaf");
+        };
+        pairs.push((c.clone(), r));
+    }
+    Ok(Some(Flat::fallback_with_returns(pairs)?))
+}
+
 /// Runs `person-search analyze`.
 pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let (grid, engine) = check_flags(a)?;
     let text = std::fs::read_to_string(&a.tree)
         .with_context(|| format!("cannot read {}", a.tree.display()))?;
     let tree = parse_tree(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
-    let (root, nodes) = compose(&tree, Composition::ClosedForm)?;
-    let flat = tree.flatten()?;
+    let (plain_root, nodes) = compose(&tree, Composition::ClosedForm)?;
+    // A plan's tree (plan.json) routes the return by which child succeeded (SPEC §4): honour
+    // its `routes` so that the analysis reproduces the plan's prediction.
+    let (flat, root) = match routed(&tree).map_err(|e| anyhow!("{}: {e}", a.tree.display()))? {
+        Some(flat) => {
+            let root = person_search_sbt::flat_tuple(&flat);
+            (flat, root)
+        }
+        None => (tree.flatten()?, plain_root),
+    };
     let analysis = analyze(&flat, &grid, engine)?;
     let mu_t = match engine {
         Engine::Dtmc | Engine::DtmcExact => mu_t(

@@ -5,6 +5,7 @@ pub mod import;
 pub mod learn;
 mod map;
 pub mod model;
+pub mod plan;
 pub mod world;
 
 use anyhow::Result;
@@ -17,6 +18,11 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Map(MapCommand::Info(a)) => map::info(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::Learn(a) => learn::run(&a),
+        Command::Plan(a) => plan::run(&a),
+        Command::Config => {
+            print!("{}", person_search_io::config::Config::defaults_toml());
+            Ok(())
+        }
         Command::Import(c) => import::run(&c),
         Command::Model(model::ModelCommand::Info(a)) => model::info(&a),
         Command::Model(model::ModelCommand::Query(a)) => model::query(&a),

@@ -39,6 +39,18 @@ pub struct BinChoice {
 }
 
 impl BinChoice {
+    /// The chosen bin, or the bin with the most observed cells (the earliest on ties) when
+    /// neither flag is given.
+    pub fn resolve_or_busiest(&self, model: &PeopleModel) -> Result<usize> {
+        Ok(match self.resolve(model)? {
+            Some(b) => b,
+            None => (0..model.bins().count())
+                .rev()
+                .max_by_key(|&b| model.observed_count(b))
+                .unwrap_or(0),
+        })
+    }
+
     fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
         let n = model.bins().count();
         match (&self.time, self.bin) {
@@ -319,13 +331,7 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
 pub fn render(a: &ModelRenderArgs) -> Result<()> {
     let (model, _) = read_model(&a.model)?;
     let map = a.map.as_deref().map(load_map).transpose()?;
-    let bin = match a.when.resolve(&model)? {
-        Some(b) => b,
-        None => (0..model.bins().count())
-            .rev()
-            .max_by_key(|&b| model.observed_count(b))
-            .unwrap_or(0),
-    };
+    let bin = a.when.resolve_or_busiest(&model)?;
     let b = model.bins();
     let title = format!(
         "people rate, bin {bin} ({} to {}), {}",

@@ -55,7 +55,7 @@ pub struct TrackPoint {
 
 /// Parameters of learning (plain data; `Default` gives the paper's values, SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct LearnParams {
     /// Observation step Δσ in seconds (default: 1).
     pub step: f64,

@@ -68,7 +68,7 @@ pub const DEFAULT_MAX_VARIANCE: f64 = 1.0 / 3600.0;
 /// Parameters of the model's shape, prior and admissibility (plain data; `Default` gives the
 /// paper's values, SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModelParams {
     /// Side of a model cell in metres (default: 1.0).
     pub cell_size: f64,

@@ -13,6 +13,7 @@
 //! the Fallback children as [`Step`]s; the return is implied, and for analysis the success of
 //! child k is followed by a return over child k's own return distance (SPEC §4).
 
+pub mod analysis;
 pub mod candidates;
 pub mod places;
 
@@ -780,6 +781,11 @@ impl ActionSet {
         }
         .map_err(PlannerError::Tsp)?;
         Ok(tour.order)
+    }
+
+    /// The action parameters.
+    pub fn params(&self) -> &ActionParams {
+        &self.params
     }
 
     /// The analysis inputs of one step: its tuple and law, and those of its return.

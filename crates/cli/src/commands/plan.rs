@@ -1,0 +1,263 @@
+//! `person-search plan`: the best search tree for a help location, exported for
+//! BehaviorTree.CPP (`tree.xml`), as JSON (`plan.json`) and as a picture (`plan.svg`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use person_search_core::grid::Point;
+use person_search_core::model::{PeopleModel, RateField};
+use person_search_core::planner::{HelpContext, Plan, Strategy};
+use person_search_core::planning::PlanningSpace;
+use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::bt_xml::{from_plan, write_tree};
+use person_search_io::config::{Config, read_config};
+use person_search_io::map::{LoadedMap, load_map};
+use person_search_io::model_file::read_model;
+use person_search_io::plan_file::{InputsJson, plan_json};
+use person_search_report::plan_svg::{PlanPictureOptions, plan_picture};
+use person_search_sbt::Engine;
+
+use crate::commands::model::BinChoice;
+use crate::output::json_text;
+
+/// `person-search plan`
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The map_server YAML file.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// The people model (JSON from `learn` or `import`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The help location `X,Y` in metres (map frame).
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: String,
+    /// Which time bin of the model to plan for (default: the bin with the most observed cells).
+    #[command(flatten)]
+    pub when: BinChoice,
+    /// Strategy: psbt, psbt-exact, gm, gc, rnd, w, nw.
+    #[arg(long, default_value = "psbt")]
+    pub strategy: String,
+    /// Seed of the random choices (place sampling, rnd, the genetic algorithm).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Configuration file (TOML; `person-search config` prints the defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Number of places n (overrides the configuration).
+    #[arg(long)]
+    pub places: Option<usize>,
+    /// Look-ahead time t_max in seconds (overrides the configuration).
+    #[arg(long, allow_negative_numbers = true)]
+    pub t_max: Option<f64>,
+    /// Output folder for tree.xml, plan.json and plan.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Parses `X,Y`.
+pub fn parse_point(flag: &str, text: &str) -> Result<Point> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y] = parts.as_slice() else {
+        bail!("{flag} {text:?}: expected two numbers X,Y in metres (e.g. 12.5,-3)");
+    };
+    let (Ok(x), Ok(y)) = (x.parse::<f64>(), y.parse::<f64>()) else {
+        bail!("{flag} {text:?}: expected two numbers X,Y in metres (e.g. 12.5,-3)");
+    };
+    if !(x.is_finite() && y.is_finite()) {
+        bail!("{flag} {text:?}: coordinates must be finite");
+    }
+    Ok(Point::new(x, y))
+}
+
+/// The configuration from `--config` (or the defaults).
+pub fn load_config(path: Option<&Path>) -> Result<Config> {
+    match path {
+        Some(p) => Ok(read_config(p)?),
+        None => Ok(Config::default()),
+    }
+}
+
+/// Map, planning space, model and the rate field of the chosen bin, with the checks shared by
+/// `plan`, `evaluate` and `trials`.
+pub struct World {
+    /// The map.
+    pub map: LoadedMap,
+    /// Its planning space.
+    pub space: PlanningSpace,
+    /// The model.
+    pub model: PeopleModel,
+    /// The chosen bin.
+    pub bin: usize,
+    /// Its admissible rates.
+    pub rates: RateField,
+}
+
+impl World {
+    /// Loads everything.
+    pub fn load(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
+        let loaded = load_map(map)?;
+        let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
+        let (model, _) = read_model(model)?;
+        let bin = when.resolve_or_busiest(&model)?;
+        let rates = model.rate_field(bin);
+        Ok(Self {
+            map: loaded,
+            space,
+            model,
+            bin,
+            rates,
+        })
+    }
+
+    /// Observed mask of the chosen bin (for pictures).
+    pub fn observed(&self) -> Vec<bool> {
+        (0..self.model.cell_count())
+            .map(|c| self.model.is_observed(c, self.bin))
+            .collect()
+    }
+}
+
+/// Runs `plan`.
+pub fn run(a: &PlanArgs) -> Result<()> {
+    let mut config = load_config(a.config.as_deref())?;
+    if let Some(n) = a.places {
+        config.planner.places = n;
+    }
+    if let Some(t) = a.t_max {
+        config.planner.actions.t_max = t;
+    }
+    config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
+    let strategy = Strategy::from_id(&a.strategy).with_context(|| {
+        format!(
+            "--strategy {:?}: expected one of {}",
+            a.strategy,
+            Strategy::ALL.map(Strategy::id).join(", ")
+        )
+    })?;
+    let help = parse_point("--at", &a.at)?;
+    let world = World::load(&a.map, &a.model, &a.when, &config)?;
+    let ctx = HelpContext::new(&world.space, &world.rates, help, &config.planner)?;
+    let plan = ctx.plan(strategy, a.seed)?;
+    let files = PlanFiles::render(&plan, &world, &config, a)?;
+    create_dir(&a.out)?;
+    files.write(&a.out)?;
+    print_summary(&plan, &files, &a.out);
+    Ok(())
+}
+
+/// The three output files of a plan, rendered in memory (written only once all succeed).
+pub struct PlanFiles {
+    /// tree.xml
+    pub xml: Vec<u8>,
+    /// plan.json
+    pub json: String,
+    /// plan.svg
+    pub svg: String,
+    /// The strategy's prediction at t_max and its mean time to success.
+    pub headline: (f64, Option<f64>, f64),
+}
+
+impl PlanFiles {
+    fn render(plan: &Plan, world: &World, config: &Config, a: &PlanArgs) -> Result<Self> {
+        let engine = match plan.strategy.engine() {
+            person_search_core::planner::Engine::Dtmc => Engine::Dtmc,
+            person_search_core::planner::Engine::Schedule => Engine::Schedule,
+        };
+        let prediction = plan.analyse(engine).context("analysing the chosen tree")?;
+        let exact = plan
+            .analyse(Engine::Schedule)
+            .context("analysing the chosen tree exactly")?;
+        let p_tmax = prediction.curves.final_success();
+        let headline = (
+            p_tmax,
+            prediction.mean_time_to_success(),
+            exact.curves.final_success(),
+        );
+        let t_max = config.planner.actions.t_max;
+        let comment = format!(
+            "person-search plan: strategy {}, time bin {}, help location ({:.3}, {:.3}); \
+             predicted p_s,T({t_max} s) = {p_tmax:.4} ({}), exact {:.4}",
+            plan.strategy.id(),
+            plan.bin,
+            plan.help.x,
+            plan.help.y,
+            engine.name(),
+            headline.2
+        );
+        let xml = write_tree(&from_plan(plan), Some(&comment));
+        let inputs = InputsJson {
+            map: a.map.display().to_string(),
+            model: a.model.display().to_string(),
+            config: a.config.as_ref().map(|p| p.display().to_string()),
+            seed: a.seed,
+            robot_radius: config.map.robot_radius,
+        };
+        let parameters = serde_json::to_value(&config.planner)?;
+        let json = json_text(&plan_json(plan, &prediction, &exact, parameters, inputs))?;
+        let title = format!(
+            "{} from {} at bin {}: p_s,T({t_max} s) = {p_tmax:.3} ({}), exact {:.3}",
+            plan.strategy.id(),
+            plan.actions.places[0].id,
+            plan.bin,
+            engine.name(),
+            headline.2
+        );
+        let svg = plan_picture(
+            &world.map.grid,
+            &world.rates,
+            &world.observed(),
+            plan,
+            &PlanPictureOptions {
+                title,
+                detection_radius: config.planner.actions.detection_radius,
+                ..PlanPictureOptions::default()
+            },
+        );
+        Ok(Self {
+            xml,
+            json,
+            svg,
+            headline,
+        })
+    }
+
+    /// Writes the files into `dir` (each atomically).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        write_atomic(&dir.join("tree.xml"), &self.xml)?;
+        write_atomic(&dir.join("plan.json"), self.json.as_bytes())?;
+        write_atomic(&dir.join("plan.svg"), self.svg.as_bytes())?;
+        Ok(())
+    }
+}
+
+fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) {
+    let (p, mtts, exact) = files.headline;
+    let steps: Vec<String> = plan
+        .tree
+        .steps
+        .iter()
+        .map(|&s| person_search_io::bt_xml::step_name(plan, s))
+        .collect();
+    println!(
+        "{}: {} candidates, tree [{}] then return",
+        plan.strategy.id(),
+        plan.candidates,
+        steps.join(", ")
+    );
+    println!(
+        "predicted p_s,T(t_max) = {p:.4}, mean time to success {}, exact p_s,T(t_max) = {exact:.4}",
+        mtts.map_or_else(|| "-".to_string(), |t| format!("{t:.1} s"))
+    );
+    for w in &plan.warnings {
+        println!("warning: {w}");
+    }
+    println!(
+        "planned in {:.1} ms; wrote {}/tree.xml, plan.json, plan.svg",
+        plan.timings.total,
+        out.display()
+    );
+}

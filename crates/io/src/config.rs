@@ -1,0 +1,208 @@
+//! The configuration file: every parameter of person-search in one TOML file (SPEC §1), all
+//! keys optional, defaults the paper's. `person-search config` prints the defaults as a
+//! documented file to start from.
+//!
+//! ```toml
+//! [map]
+//! robot_radius = 0.3        # m; obstacles and unknown space are inflated by it
+//!
+//! [model]                   # the people occurrence model
+//! cell_size = 1.0           # m
+//! bin_length = 3600.0       # s
+//! period = 86400.0          # s
+//! alpha0 = 1.0
+//! beta0 = 1.0
+//! max_variance = 0.000277…  # s⁻²; cells with a larger posterior variance are unobserved
+//!
+//! [learn]                   # learning from logs
+//! step = 1.0                # s
+//! training_range = 5.0      # m
+//! …
+//!
+//! [planner]
+//! places = 6
+//! n_lambda = 50
+//! max_distance = 40.0       # m
+//! max_snap = 1.0            # m
+//! tsp = "auto"              # "auto" | "exact" | "ga"
+//!
+//! [planner.actions]
+//! detection_radius = 2.0    # m
+//! confidence = 0.9
+//! dt = 1.0                  # s
+//! l_fail = 100.0            # m
+//! speed = 0.5               # m/s
+//! t_max = 200.0             # s
+//! ```
+
+use std::path::Path;
+
+use person_search_core::model::{LearnParams, ModelParams};
+use person_search_core::planner::PlannerParams;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Map-related parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MapParams {
+    /// Robot radius in metres (default: 0.3): obstacles and unknown space are inflated by it.
+    pub robot_radius: f64,
+}
+
+impl Default for MapParams {
+    fn default() -> Self {
+        Self { robot_radius: 0.3 }
+    }
+}
+
+/// The whole configuration.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// `[map]`.
+    pub map: MapParams,
+    /// `[model]`.
+    pub model: ModelParams,
+    /// `[learn]`.
+    pub learn: LearnParams,
+    /// `[planner]` and `[planner.actions]`.
+    pub planner: PlannerParams,
+}
+
+/// Why a configuration file was refused.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file cannot be read.
+    #[error("{file}: cannot read the file: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not valid TOML or an unknown/ill-typed key.
+    #[error("{file}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// The parser's message (names the key and line).
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{file}: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Config {
+    /// Checks every section.
+    ///
+    /// # Errors
+    /// A message naming the section and key.
+    pub fn validate(&self) -> Result<(), String> {
+        let r = self.map.robot_radius;
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(format!(
+                "[map] robot_radius = {r} (expected a number of metres >= 0)"
+            ));
+        }
+        self.model.validate().map_err(|e| format!("[model] {e}"))?;
+        self.learn.validate().map_err(|e| format!("[learn] {e}"))?;
+        self.planner
+            .validate()
+            .map_err(|e| format!("[planner] {e}"))?;
+        Ok(())
+    }
+
+    /// The defaults as TOML text.
+    pub fn defaults_toml() -> String {
+        let body = toml::to_string_pretty(&Config::default()).unwrap_or_default();
+        format!(
+            "# person-search configuration: every key is optional; these are the defaults (the\n\
+             # paper's values). Units: metres, seconds, events per second.\n\n{body}"
+        )
+    }
+}
+
+/// Reads and validates a configuration file.
+///
+/// # Errors
+/// [`ConfigError`] naming the file and the key.
+pub fn read_config(path: &Path) -> Result<Config, ConfigError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    parse_config(&file, &text)
+}
+
+/// Parses and validates configuration text (`file` names it in errors).
+///
+/// # Errors
+/// [`ConfigError`] naming the file and the key.
+pub fn parse_config(file: &str, text: &str) -> Result<Config, ConfigError> {
+    let config: Config = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+        file: file.to_string(),
+        message: e.to_string().replace('\n', " ").trim().to_string(),
+    })?;
+    config.validate().map_err(|message| ConfigError::Invalid {
+        file: file.to_string(),
+        message,
+    })?;
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip() {
+        let text = Config::defaults_toml();
+        let back = parse_config("defaults.toml", &text).unwrap();
+        assert_eq!(back, Config::default());
+        assert!(text.contains("[planner.actions]"));
+        assert!(text.contains("t_max = 200.0"));
+    }
+
+    #[test]
+    fn partial_files_keep_the_other_defaults() {
+        let c = parse_config(
+            "c.toml",
+            "[planner]\nplaces = 4\n[planner.actions]\nspeed = 0.8\n[map]\nrobot_radius = 0.25\n",
+        )
+        .unwrap();
+        assert_eq!(c.planner.places, 4);
+        assert_eq!(c.planner.actions.speed, 0.8);
+        assert_eq!(c.planner.actions.t_max, 200.0);
+        assert_eq!(c.map.robot_radius, 0.25);
+        assert_eq!(c.model, ModelParams::default());
+    }
+
+    #[test]
+    fn bad_files_name_the_key() {
+        let cases = [
+            ("[planner]\nplaces = \"six\"\n", "places"),
+            ("[planner]\nplace = 6\n", "place"),
+            ("[planer]\n", "planer"),
+            ("[planner.actions]\nconfidence = 0.5\n", "confidence"),
+            ("[planner.actions]\nt_max = 200.5\n", "t_max"),
+            ("[map]\nrobot_radius = -1\n", "robot_radius"),
+            ("[model]\ncell_size = 0\n", "cell_size"),
+            ("[learn]\nstep = -1\n", "step"),
+            ("not toml at all [", "c.toml"),
+        ];
+        for (text, key) in cases {
+            let err = parse_config("c.toml", text).unwrap_err().to_string();
+            assert!(err.starts_with("c.toml: "), "{err}");
+            assert!(err.contains(key), "{text:?}: {err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+        }
+    }
+}

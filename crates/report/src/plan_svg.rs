@@ -1,0 +1,156 @@
+//! The picture of a plan (`plan.svg`): the map, the rate heat map of the plan's time bin, the
+//! sampled places, the searched route, the waits (crossed circles of the detection radius) and
+//! the help location, in the style of the paper's Fig. 7.
+
+use person_search_core::grid::OccupancyGrid;
+use person_search_core::model::RateField;
+use person_search_core::planner::{Plan, Step};
+
+use crate::heatmap::{View, draw_legend, draw_map, draw_rates};
+use crate::svg::{Svg, escape, num};
+
+/// Colour of a strategy in every figure (the paper's palette order).
+pub fn strategy_colour(id: &str) -> &'static str {
+    match id {
+        "psbt" => "#00509b",
+        "psbt-exact" => "#4dbeee",
+        "gm" => "#e77b29",
+        "gc" => "#edb120",
+        "rnd" => "#7e2f8e",
+        "w" => "#77ac30",
+        "nw" => "#c82820",
+        _ => "#555555",
+    }
+}
+
+/// Options of [`plan_picture`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanPictureOptions {
+    /// Title line.
+    pub title: String,
+    /// Pixels of the larger side (default: 900).
+    pub max_px: f64,
+    /// Detection radius drawn around waits, in metres (default: 2).
+    pub detection_radius: f64,
+}
+
+impl Default for PlanPictureOptions {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            max_px: 900.0,
+            detection_radius: 2.0,
+        }
+    }
+}
+
+/// The SVG picture of `plan` over `map`, with the heat map of `rates` (cells with `observed`
+/// true are drawn).
+pub fn plan_picture(
+    map: &OccupancyGrid,
+    rates: &RateField,
+    observed: &[bool],
+    plan: &Plan,
+    options: &PlanPictureOptions,
+) -> String {
+    let (min, max) = map.geometry().world_bounds();
+    let (left, top) = (10.0, 34.0);
+    let view = View::fit(min, max, options.max_px, left, top);
+    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 56.0);
+    svg.rect(0.0, 0.0, svg.width(), svg.height(), "fill=\"white\"");
+    svg.text(left, 22.0, 14.0, "start", &escape(&options.title));
+    let largest = rates.rates().iter().copied().fold(0.0, f64::max);
+    let colour = strategy_colour(plan.strategy.id());
+    let px_m = 1.0 / view.scale;
+
+    svg.open_group(&view.world_transform());
+    draw_map(&mut svg, map);
+    draw_rates(&mut svg, rates.geometry(), rates.rates(), observed, largest);
+    // The route: every search's path, in order.
+    for step in &plan.tree.steps {
+        if let Step::Search { from, to } = *step {
+            let pts: Vec<(f64, f64)> = plan
+                .actions
+                .path(from, to)
+                .iter()
+                .map(|p| (p.x, p.y))
+                .collect();
+            svg.polyline(
+                &pts,
+                &format!(
+                    "stroke=\"{colour}\" stroke-width=\"{}\" \
+                     stroke-linejoin=\"round\" stroke-linecap=\"round\"",
+                    num(3.0 * px_m)
+                ),
+            );
+        }
+    }
+    // Waits: the detection disc, crossed.
+    for step in &plan.tree.steps {
+        if let Step::Wait { place } = *step {
+            let p = plan.actions.places[place].point;
+            let r = options.detection_radius;
+            svg.circle(
+                p.x,
+                p.y,
+                r,
+                &format!(
+                    "fill=\"{colour}\" fill-opacity=\"0.12\" stroke=\"{colour}\" \
+                     stroke-width=\"{}\"",
+                    num(2.0 * px_m)
+                ),
+            );
+            let d = r * std::f64::consts::FRAC_1_SQRT_2;
+            let style = format!("stroke=\"{colour}\" stroke-width=\"{}\"", num(2.0 * px_m));
+            svg.line((p.x - d, p.y - d), (p.x + d, p.y + d), &style);
+            svg.line((p.x - d, p.y + d), (p.x + d, p.y - d), &style);
+        }
+    }
+    svg.close_group();
+
+    // Places and labels in picture coordinates (text must not be mirrored).
+    for (k, place) in plan.actions.places.iter().enumerate() {
+        let (x, y) = view.px(place.point);
+        if k == 0 {
+            svg.rect(
+                x - 6.0,
+                y - 6.0,
+                12.0,
+                12.0,
+                "fill=\"black\" stroke=\"white\" stroke-width=\"1.5\"",
+            );
+        } else {
+            svg.circle(
+                x,
+                y,
+                5.0,
+                &format!("fill=\"{colour}\" stroke=\"white\" stroke-width=\"1.5\""),
+            );
+        }
+        svg.text(x + 8.0, y - 8.0, 12.0, "start", &escape(&place.id));
+    }
+    let y = top + view.height_px() + 12.0;
+    draw_legend(&mut svg, left, y, 240.0_f64.min(view.width_px()), largest);
+    let order: Vec<&str> = plan
+        .tree
+        .steps
+        .iter()
+        .map(|s| match *s {
+            Step::Wait { .. } => "wait",
+            Step::Search { .. } => "search",
+        })
+        .collect();
+    svg.text(
+        left + view.width_px(),
+        y + 26.0,
+        11.0,
+        "end",
+        &escape(&format!(
+            "{}: {} ({} steps); black square: help location",
+            plan.strategy.id(),
+            order.join(", "),
+            order.len()
+        )),
+    );
+    svg.finish()
+}
