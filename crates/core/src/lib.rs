@@ -29,5 +29,6 @@ pub mod model;
 pub mod planner;
 pub mod planning;
 pub mod runtime;
+pub mod stats;
 pub mod tsp;
 pub mod world;

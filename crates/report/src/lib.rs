@@ -4,8 +4,10 @@
 //!
 //! - [`svg`]: a tiny deterministic SVG builder;
 //! - [`heatmap`]: rate heat maps of the people model over an occupancy map;
-//! - [`plan_svg`]: the picture of a plan (route, waits, places over the heat map).
+//! - [`plan_svg`]: the picture of a plan (route, waits, places over the heat map);
+//! - [`plots`]: box plots of success probabilities and times per strategy.
 
 pub mod heatmap;
 pub mod plan_svg;
+pub mod plots;
 pub mod svg;

@@ -7,7 +7,7 @@ use person_search_core::model::RateField;
 use person_search_core::planner::{Plan, Step};
 
 use crate::heatmap::{View, draw_legend, draw_map, draw_rates};
-use crate::svg::{Svg, escape, num};
+use crate::svg::{Svg, num};
 
 /// Colour of a strategy in every figure (the paper's palette order).
 pub fn strategy_colour(id: &str) -> &'static str {
@@ -58,7 +58,7 @@ pub fn plan_picture(
     let view = View::fit(min, max, options.max_px, left, top);
     let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 56.0);
     svg.rect(0.0, 0.0, svg.width(), svg.height(), "fill=\"white\"");
-    svg.text(left, 22.0, 14.0, "start", &escape(&options.title));
+    svg.text(left, 22.0, 14.0, "start", &options.title);
     let largest = rates.rates().iter().copied().fold(0.0, f64::max);
     let colour = strategy_colour(plan.strategy.id());
     let px_m = 1.0 / view.scale;
@@ -127,7 +127,7 @@ pub fn plan_picture(
                 &format!("fill=\"{colour}\" stroke=\"white\" stroke-width=\"1.5\""),
             );
         }
-        svg.text(x + 8.0, y - 8.0, 12.0, "start", &escape(&place.id));
+        svg.text(x + 8.0, y - 8.0, 12.0, "start", &place.id);
     }
     let y = top + view.height_px() + 12.0;
     draw_legend(&mut svg, left, y, 240.0_f64.min(view.width_px()), largest);
@@ -145,12 +145,12 @@ pub fn plan_picture(
         y + 26.0,
         11.0,
         "end",
-        &escape(&format!(
+        &format!(
             "{}: {} ({} steps); black square: help location",
             plan.strategy.id(),
             order.join(", "),
             order.len()
-        )),
+        ),
     );
     svg.finish()
 }
