@@ -28,6 +28,8 @@ pub enum Command {
     Import(crate::commands::import::ImportCommand),
     /// Plan the search tree for a help location: tree.xml (BehaviorTree.CPP), plan.json, plan.svg.
     Plan(crate::commands::plan::PlanArgs),
+    /// Compare the strategies from many start poses under the model (paper Fig. 5 and 6).
+    Evaluate(crate::commands::evaluate::EvaluateArgs),
     /// Print the default configuration (TOML) to start a config file from.
     Config,
     /// Inspect a people model: info, query a point, render a heat map.

@@ -2,6 +2,7 @@
 
 mod analyze;
 mod btcpp;
+mod evaluate;
 mod map;
 mod model_commands;
 mod plan;

@@ -24,6 +24,7 @@
 //! ```
 
 pub mod actions;
+pub mod evaluate;
 pub mod grid;
 pub mod model;
 pub mod planner;

@@ -268,3 +268,20 @@ fn incremental_analysers_agree_with_the_sbt_engines() {
         }
     }
 }
+
+#[test]
+fn plan_all_equals_separate_plans() {
+    let grid = office(0.1);
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    let field = rates(8);
+    let ctx = HelpContext::new(&space, &field, Point::new(30.0, 5.0), &params).unwrap();
+    let all = ctx.plan_all(&Strategy::ALL, 4).unwrap();
+    for (s, plan) in Strategy::ALL.iter().zip(&all) {
+        let alone = ctx.plan(*s, 4).unwrap();
+        assert_eq!(plan.strategy, *s);
+        assert_eq!(plan.tree, alone.tree, "{s}");
+        assert_eq!(plan.actions.places, alone.actions.places, "{s}");
+        assert_eq!(plan.order, alone.order, "{s}");
+    }
+}

@@ -74,12 +74,12 @@ pub struct Config {
 #[derive(Debug, Error)]
 pub enum ConfigError {
     /// The file cannot be read.
-    #[error("{file}: cannot read the file: {source}")]
+    #[error("{file}: cannot read the file: {cause}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not valid TOML or an unknown/ill-typed key.
     #[error("{file}: {message}")]
@@ -135,9 +135,9 @@ impl Config {
 /// [`ConfigError`] naming the file and the key.
 pub fn read_config(path: &Path) -> Result<Config, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
         file: file.clone(),
-        source,
+        cause,
     })?;
     parse_config(&file, &text)
 }

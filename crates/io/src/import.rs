@@ -27,12 +27,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum ImportError {
     /// The file could not be read.
-    #[error("{file}: cannot read the file: {source}")]
+    #[error("{file}: cannot read the file: {cause}")]
     Io {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file holds no data.
     #[error("{file}: the file holds no {what}")]
@@ -69,19 +69,19 @@ pub enum ImportError {
         expected: &'static str,
     },
     /// The model could not be built.
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Model {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: ModelError,
+        cause: ModelError,
     },
 }
 
 fn read_text(file: &Path) -> Result<String, ImportError> {
-    std::fs::read_to_string(file).map_err(|source| ImportError::Io {
+    std::fs::read_to_string(file).map_err(|cause| ImportError::Io {
         file: file.to_path_buf(),
-        source,
+        cause,
     })
 }
 
@@ -646,9 +646,9 @@ pub fn atc_model(
         beta0: options.beta0,
         max_variance: options.max_variance,
     };
-    let model_err = |source| ImportError::Model {
+    let model_err = |cause| ImportError::Model {
         file: file.to_path_buf(),
-        source,
+        cause,
     };
     let geometry = PeopleModel::geometry_over(map, options.cell_size).map_err(model_err)?;
     let prior = PeopleModel::new(geometry, &params).map_err(model_err)?;

@@ -7,6 +7,7 @@
 pub mod atomic;
 pub mod bt_xml;
 pub mod config;
+pub mod eval_file;
 pub mod image;
 pub mod import;
 pub mod logs;

@@ -31,12 +31,12 @@ use crate::atomic::write_atomic;
 #[derive(Debug, Error)]
 pub enum LogError {
     /// The file could not be read.
-    #[error("{file}: cannot read the file: {source}")]
+    #[error("{file}: cannot read the file: {cause}")]
     Io {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is empty (no header line).
     #[error("{file}: the file is empty (expected a header line `{header}`)")]
@@ -269,9 +269,9 @@ fn csv_error(file: &Path, e: &csv::Error) -> LogError {
 }
 
 fn read_bytes(file: &Path) -> Result<Vec<u8>, LogError> {
-    std::fs::read(file).map_err(|source| LogError::Io {
+    std::fs::read(file).map_err(|cause| LogError::Io {
         file: file.to_path_buf(),
-        source,
+        cause,
     })
 }
 

@@ -72,12 +72,12 @@ pub struct LoadedMap {
 #[derive(Debug, Error)]
 pub enum MapError {
     /// The file could not be read.
-    #[error("{file}: cannot read the file: {source}")]
+    #[error("{file}: cannot read the file: {cause}")]
     Io {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The YAML text does not parse.
     #[error("{file}: not valid YAML: {reason}")]
@@ -206,9 +206,9 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap, MapError> {
 /// # Errors
 /// [`MapError`] for a missing, ill-typed or invalid key.
 pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
-    let text = std::fs::read_to_string(yaml_path).map_err(|source| MapError::Io {
+    let text = std::fs::read_to_string(yaml_path).map_err(|cause| MapError::Io {
         file: yaml_path.to_path_buf(),
-        source,
+        cause,
     })?;
     let docs = YamlLoader::load_from_str(&text).map_err(|e| MapError::Syntax {
         file: yaml_path.to_path_buf(),

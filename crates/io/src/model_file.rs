@@ -55,12 +55,12 @@ pub struct ModelMeta {
 #[derive(Debug, Error)]
 pub enum ModelFileError {
     /// The file could not be read.
-    #[error("{file}: cannot read the file: {source}")]
+    #[error("{file}: cannot read the file: {cause}")]
     Io {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not JSON, or not an object.
     #[error("{file}: not a model file: {reason}")]
@@ -236,9 +236,9 @@ pub fn write_model(file: &Path, model: &PeopleModel, meta: &ModelMeta) -> std::i
 /// # Errors
 /// [`ModelFileError`] naming the file and field for every malformed input.
 pub fn read_model(file: &Path) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ModelFileError::Io {
+    let text = std::fs::read_to_string(file).map_err(|cause| ModelFileError::Io {
         file: file.to_path_buf(),
-        source,
+        cause,
     })?;
     parse_model(file, &text)
 }

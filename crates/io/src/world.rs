@@ -29,12 +29,12 @@ use crate::map::write_map;
 #[derive(Debug, Error)]
 pub enum WorldFileError {
     /// Reading failed.
-    #[error("{file}: cannot read the file")]
+    #[error("{file}: cannot read the file: {cause}")]
     Read {
         /// The file.
         file: PathBuf,
         /// The cause.
-        source: io::Error,
+        cause: io::Error,
     },
     /// Writing failed (the message names the file).
     #[error(transparent)]
@@ -199,9 +199,9 @@ fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), World
 }
 
 fn read_text(path: &Path) -> Result<String, WorldFileError> {
-    std::fs::read_to_string(path).map_err(|source| WorldFileError::Read {
+    std::fs::read_to_string(path).map_err(|cause| WorldFileError::Read {
         file: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 

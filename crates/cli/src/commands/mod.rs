@@ -1,6 +1,7 @@
 //! One module per subcommand: load inputs (io), run the library (core), write outputs.
 
 pub mod analyze;
+pub mod evaluate;
 pub mod import;
 pub mod learn;
 mod map;
@@ -19,6 +20,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Analyze(a) => analyze::run(&a),
         Command::Learn(a) => learn::run(&a),
         Command::Plan(a) => plan::run(&a),
+        Command::Evaluate(a) => evaluate::run(&a),
         Command::Config => {
             print!("{}", person_search_io::config::Config::defaults_toml());
             Ok(())

@@ -444,10 +444,38 @@ impl<'a> HelpContext<'a> {
     /// # Errors
     /// [`PlannerError`] if a path or the tour cannot be computed.
     pub fn plan(&self, strategy: Strategy, seed: u64) -> Result<Plan, PlannerError> {
+        let prepared = self.prepare(strategy, seed)?;
+        Ok(self.finish(strategy, prepared))
+    }
+
+    /// Plans with several strategies and one seed, computing the places, paths and tour that
+    /// `psbt`, `psbt-exact` and `nw` share only once. The plans equal those of [`Self::plan`]
+    /// (their timings count the shared work in each plan).
+    ///
+    /// # Errors
+    /// As [`Self::plan`].
+    pub fn plan_all(&self, strategies: &[Strategy], seed: u64) -> Result<Vec<Plan>, PlannerError> {
+        let mut shared: Option<Prepared> = None;
+        let mut out = Vec::with_capacity(strategies.len());
+        for &s in strategies {
+            let prepared = if matches!(s, Strategy::Psbt | Strategy::PsbtExact | Strategy::Nw) {
+                if shared.is_none() {
+                    shared = Some(self.prepare(s, seed)?);
+                }
+                shared.clone().expect("prepared above")
+            } else {
+                self.prepare(s, seed)?
+            };
+            out.push(self.finish(s, prepared));
+        }
+        Ok(out)
+    }
+
+    /// Places, paths and order of a strategy.
+    fn prepare(&self, strategy: Strategy, seed: u64) -> Result<Prepared, PlannerError> {
         let t0 = Instant::now();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let p = self.params;
-        let mut warnings = self.warnings.clone();
         let mut timings = Timings {
             setup: self.setup_ms,
             ..Timings::default()
@@ -511,6 +539,26 @@ impl<'a> HelpContext<'a> {
             order
         };
         timings.tsp = t_tsp.elapsed().as_secs_f64() * 1e3;
+        timings.total = t0.elapsed().as_secs_f64() * 1e3;
+        Ok(Prepared {
+            actions,
+            order,
+            rng,
+            timings,
+        })
+    }
+
+    /// The tree of a strategy over prepared places.
+    fn finish(&self, strategy: Strategy, prepared: Prepared) -> Plan {
+        let t0 = Instant::now();
+        let Prepared {
+            actions,
+            order,
+            mut rng,
+            mut timings,
+        } = prepared;
+        let p = self.params;
+        let mut warnings = self.warnings.clone();
         let t_an = Instant::now();
         let (tree, candidates) = match strategy {
             Strategy::W => (SearchTree::wait_only(), 1),
@@ -573,8 +621,8 @@ impl<'a> HelpContext<'a> {
                 }
             }
         }
-        timings.total = timings.setup + t0.elapsed().as_secs_f64() * 1e3;
-        Ok(Plan {
+        timings.total += timings.setup + t0.elapsed().as_secs_f64() * 1e3;
+        Plan {
             strategy,
             help: self.help.point,
             requested_help: self.requested,
@@ -585,8 +633,17 @@ impl<'a> HelpContext<'a> {
             actions,
             warnings,
             timings,
-        })
+        }
     }
+}
+
+/// Places, paths and order of a strategy, before its tree is chosen.
+#[derive(Debug, Clone)]
+struct Prepared {
+    actions: ActionSet,
+    order: Vec<usize>,
+    rng: ChaCha8Rng,
+    timings: Timings,
 }
 
 fn check_coverage(space: &PlanningSpace, rates: &RateField) -> Result<(), PlannerError> {
