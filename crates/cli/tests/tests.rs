@@ -6,5 +6,6 @@ mod evaluate;
 mod map;
 mod model_commands;
 mod plan;
+mod real_maps;
 mod util;
 mod world;
