@@ -24,7 +24,11 @@ fn plan_ok(map: &Path, model: &Path, at: &str, extra: &[&str], out: &Path) -> se
         serde_json::from_slice(&std::fs::read(out.join("plan.json")).unwrap()).unwrap();
     let p = plan["prediction"]["p_success_at_t_max"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&p));
-    assert!(plan["places"].as_array().unwrap().len() >= 2, "{out:?}: no place sampled");
+    assert!(
+        plan["places"].as_array().unwrap().len() >= 2,
+        "{}: no place sampled",
+        out.display()
+    );
     plan
 }
 
@@ -38,7 +42,9 @@ fn plan_on_the_atc_map_with_imported_rates() {
     let r = run(&[
         "import",
         "atc-grid",
-        atc.join("grid_atc_50cm_60min_train_xy.csv").to_str().unwrap(),
+        atc.join("grid_atc_50cm_60min_train_xy.csv")
+            .to_str()
+            .unwrap(),
         "--map",
         atc.join("atc_map_pgm.yaml").to_str().unwrap(),
         "--out",
@@ -57,7 +63,10 @@ fn plan_on_the_atc_map_with_imported_rates() {
     // Places lie inside the rate grid's sub-area (x 3.5…28, y −20…2).
     for p in plan["places"].as_array().unwrap().iter().skip(1) {
         let (x, y) = (p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap());
-        assert!((3.0..=28.5).contains(&x) && (-20.5..=2.5).contains(&y), "{p}");
+        assert!(
+            (3.0..=28.5).contains(&x) && (-20.5..=2.5).contains(&y),
+            "{p}"
+        );
     }
 }
 
