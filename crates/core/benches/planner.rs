@@ -1,98 +1,119 @@
-//! One complete plan on a 50 m × 25 m floor at 0.05 m (1000 × 500 cells), n = 6 and n = 10.
+//! One complete plan on the demo world's 50 m × 25 m floor at 0.05 m (1000 × 500 cells), with
+//! the whole-day model learned from one patrol day: n = 6 (`psbt`, `psbt-exact`) and n = 10.
+//! The analysis of the candidates alone is measured too.
 //!
 //! `cargo bench -p person-search-core --bench planner`.
 
 use std::sync::LazyLock;
 
-use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
-use person_search_core::model::RateField;
-use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
+use person_search_core::model::{
+    ModelParams, PeopleModel, RateField, free_cells, learn_from_robot,
+};
+use person_search_core::planner::{Engine, HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
+use person_search_core::world::{DemoParams, generate_demo};
 
-fn office(res: f64) -> OccupancyGrid {
-    let w = (50.0 / res).round() as usize;
-    let h = (25.0 / res).round() as usize;
-    let g = GridGeometry::new(w, h, res, [0.0, 0.0, 0.0]).unwrap();
-    let mut cells = vec![Occupancy::Free; w * h];
-    let mut wall = |x0: f64, y0: f64, x1: f64, y1: f64| {
-        for j in 0..h {
-            for i in 0..w {
-                let c = g.cell_centre(i, j);
-                if c.x >= x0 && c.x <= x1 && c.y >= y0 && c.y <= y1 {
-                    cells[g.index(i, j)] = Occupancy::Occupied;
-                }
-            }
-        }
+struct Bench {
+    space: PlanningSpace,
+    rates: RateField,
+    help: person_search_core::grid::Point,
+}
+
+static WORLD: LazyLock<Bench> = LazyLock::new(|| {
+    let demo = generate_demo(
+        &DemoParams {
+            days: 1,
+            rates: None,
+            ..DemoParams::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    let grid = demo.world.grid().clone();
+    let params = ModelParams {
+        bin_length: 86_400.0,
+        ..ModelParams::default()
     };
-    wall(0.0, 0.0, 50.0, 0.2);
-    wall(0.0, 24.8, 50.0, 25.0);
-    wall(0.0, 0.0, 0.2, 25.0);
-    wall(49.8, 0.0, 50.0, 25.0);
-    for x0 in [0.0, 10.0, 20.0, 30.0, 40.0] {
-        wall(x0, 9.9, x0 + 4.0, 10.1);
-        wall(x0 + 5.2, 9.9, x0 + 10.0, 10.1);
-        wall(x0, 14.9, x0 + 6.0, 15.1);
-        wall(x0 + 7.2, 14.9, x0 + 10.0, 15.1);
-        if x0 > 0.0 {
-            wall(x0 - 0.1, 0.0, x0 + 0.1, 10.0);
-            wall(x0 - 0.1, 15.0, x0 + 0.1, 25.0);
-        }
+    let mut model = PeopleModel::over_map(&grid, &params).unwrap();
+    let free = free_cells(&grid, model.geometry());
+    let poses: Vec<_> = demo.poses().copied().collect();
+    let tracks: Vec<_> = demo.tracks().copied().collect();
+    learn_from_robot(
+        &mut model,
+        &free,
+        &poses,
+        &tracks,
+        &LearnParams::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let stor = demo.world.place("stor").unwrap();
+    Bench {
+        space: PlanningSpace::new(&grid, 0.3).unwrap(),
+        rates: model.rate_field(0),
+        help: person_search_core::grid::Point::new(stor.x, stor.y),
     }
-    OccupancyGrid::from_cells(g, cells).unwrap()
-}
-
-fn rates() -> RateField {
-    let g = GridGeometry::new(50, 25, 1.0, [0.0, 0.0, 0.0]).unwrap();
-    let spots = [
-        (Point::new(8.0, 20.0), 0.02),
-        (Point::new(33.0, 4.0), 0.01),
-        (Point::new(45.0, 12.0), 0.015),
-        (Point::new(20.0, 12.5), 0.005),
-    ];
-    let r = (0..g.len())
-        .map(|k| {
-            let c = g.index_centre(k);
-            2e-4 + spots
-                .iter()
-                .map(|(p, a)| a * (-c.distance_sq(*p) / 8.0).exp())
-                .sum::<f64>()
-        })
-        .collect();
-    RateField::new(g, 9, r)
-}
-
-static WORLD: LazyLock<(PlanningSpace, RateField)> =
-    LazyLock::new(|| (PlanningSpace::new(&office(0.05), 0.3).unwrap(), rates()));
+});
 
 fn main() {
+    LazyLock::force(&WORLD);
     divan::main();
 }
 
 fn plan(bencher: divan::Bencher, strategy: Strategy, places: usize) {
-    let (space, field) = &*WORLD;
+    let w = &*WORLD;
     let params = PlannerParams {
         places,
         ..PlannerParams::default()
     };
     bencher.bench_local(|| {
-        let ctx = HelpContext::new(space, field, Point::new(25.0, 12.5), &params).unwrap();
+        let ctx = HelpContext::new(&w.space, &w.rates, w.help, &params).unwrap();
         let p = ctx.plan(strategy, 7).unwrap();
         assert_eq!(p.candidates, 2 * 3usize.pow(places as u32) - 1);
         p.candidates
     });
 }
 
-#[divan::bench(sample_count = 20)]
+/// The whole `plan`: help-location setup (Dijkstra field, admissible cells), sampling, all
+/// pairwise A* paths, actions, tour, the 1,457 candidates (dtmc), the choice.
+#[divan::bench(sample_count = 30)]
 fn psbt_n6(bencher: divan::Bencher) {
     plan(bencher, Strategy::Psbt, 6);
 }
 
-#[divan::bench(sample_count = 20)]
+/// The same with the exact (schedule) engine ranking the candidates.
+#[divan::bench(sample_count = 30)]
 fn psbt_exact_n6(bencher: divan::Bencher) {
     plan(bencher, Strategy::PsbtExact, 6);
 }
 
+/// n = 10: 118,097 candidates.
 #[divan::bench(sample_count = 5)]
 fn psbt_n10(bencher: divan::Bencher) {
     plan(bencher, Strategy::Psbt, 10);
+}
+
+fn candidates(bencher: divan::Bencher, engine: Engine) {
+    let w = &*WORLD;
+    let params = PlannerParams::default();
+    let ctx = HelpContext::new(&w.space, &w.rates, w.help, &params).unwrap();
+    let plan = ctx.plan(Strategy::Psbt, 7).unwrap();
+    let expect = plan.actions.best_candidate(&plan.order, engine, &params);
+    bencher.bench_local(|| {
+        let best = plan.actions.best_candidate(&plan.order, engine, &params);
+        assert_eq!(best.tree, expect.tree);
+        best.candidates
+    });
+}
+
+/// Only the analysis of the 1,457 candidates with the paper's dtmc method (prefix sharing).
+#[divan::bench(sample_count = 50)]
+fn candidates_dtmc_n6(bencher: divan::Bencher) {
+    candidates(bencher, Engine::Dtmc);
+}
+
+/// Only the analysis of the 1,457 candidates with the exact schedule engine.
+#[divan::bench(sample_count = 50)]
+fn candidates_schedule_n6(bencher: divan::Bencher) {
+    candidates(bencher, Engine::Schedule);
 }

@@ -245,6 +245,158 @@ mod tests {
         // Three non-empty boxes → three filled rectangles with the box style.
         assert_eq!(a.matches("fill-opacity=\"0.35\"").count(), 3);
         assert_eq!(tick_step(1.0), 0.2);
+        let l = line_plot(
+            &[LineSeries {
+                label: "dtmc".into(),
+                colour: "#00509b".into(),
+                dashed: true,
+                x: vec![0.0, 100.0, 200.0],
+                y: vec![0.0, 0.5, 0.9],
+            }],
+            &opts,
+        );
+        assert!(l.contains("stroke-dasharray") && l.trim_end().ends_with("</svg>"));
+        assert_eq!(
+            l,
+            line_plot(
+                &[LineSeries {
+                    label: "dtmc".into(),
+                    colour: "#00509b".into(),
+                    dashed: true,
+                    x: vec![0.0, 100.0, 200.0],
+                    y: vec![0.0, 0.5, 0.9],
+                }],
+                &opts
+            )
+        );
         assert_eq!(tick_step(300.0), 50.0);
     }
+}
+
+/// One curve of a line plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineSeries {
+    /// Legend label.
+    pub label: String,
+    /// CSS colour.
+    pub colour: String,
+    /// Dashed line (e.g. the exact curve next to the prediction).
+    pub dashed: bool,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values.
+    pub y: Vec<f64>,
+}
+
+/// The SVG of a line plot with a legend (axes from 0; `options.categories` is unused).
+pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
+    let (w, h) = (options.width, options.height);
+    let (left, right, top, bottom) = (62.0, 16.0, 40.0, 78.0);
+    let pw = w - left - right;
+    let ph = h - top - bottom;
+    let x_max = series
+        .iter()
+        .flat_map(|s| s.x.iter())
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let (y0, y1) = options.y_range.unwrap_or_else(|| {
+        let m = series
+            .iter()
+            .flat_map(|s| s.y.iter())
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+        (0.0, if m > 0.0 { m * 1.05 } else { 1.0 })
+    });
+    let span = (y1 - y0).max(1e-12);
+    let px = |x: f64, y: f64| {
+        (
+            left + x / x_max * pw,
+            top + ph - (y.clamp(y0, y1) - y0) / span * ph,
+        )
+    };
+    let mut svg = Svg::new(w, h);
+    svg.rect(0.0, 0.0, w, h, "fill=\"white\"");
+    svg.text(left, 22.0, 14.0, "start", &options.title);
+    let ys = tick_step(span);
+    let mut t = (y0 / ys).ceil() * ys;
+    while t <= y1 + 1e-9 * span {
+        let (_, y) = px(0.0, t);
+        svg.line(
+            (left, y),
+            (left + pw, y),
+            "stroke=\"#dddddd\" stroke-width=\"1\"",
+        );
+        svg.text(left - 6.0, y + 4.0, 11.0, "end", &label(t, ys));
+        t += ys;
+    }
+    let xs = tick_step(x_max);
+    let mut t = 0.0;
+    while t <= x_max + 1e-9 * x_max {
+        let (x, _) = px(t, y0);
+        svg.line(
+            (x, top + ph),
+            (x, top + ph + 4.0),
+            "stroke=\"#555555\" stroke-width=\"1\"",
+        );
+        svg.text(x, top + ph + 16.0, 11.0, "middle", &label(t, xs));
+        t += xs;
+    }
+    svg.rect(
+        left,
+        top,
+        pw,
+        ph,
+        "fill=\"none\" stroke=\"#555555\" stroke-width=\"1\"",
+    );
+    for s in series {
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(a, b)| a.is_finite() && b.is_finite())
+                .map(|(&a, &b)| px(a, b))
+                .collect();
+        let dash = if s.dashed {
+            " stroke-dasharray=\"6 4\""
+        } else {
+            ""
+        };
+        svg.polyline(
+            &pts,
+            &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", s.colour),
+        );
+    }
+    svg.text(
+        left + pw / 2.0,
+        top + ph + 34.0,
+        12.0,
+        "middle",
+        &options.x_label,
+    );
+    svg.raw(&format!(
+        "<text x=\"16\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" \
+         transform=\"rotate(-90 16 {})\" font-family=\"sans-serif\">{}</text>",
+        num(top + ph / 2.0),
+        num(top + ph / 2.0),
+        escape(&options.y_label)
+    ));
+    let mut lx = left;
+    let ly = h - 18.0;
+    for s in series {
+        let dash = if s.dashed {
+            " stroke-dasharray=\"6 4\""
+        } else {
+            ""
+        };
+        svg.line(
+            (lx, ly - 3.0),
+            (lx + 22.0, ly - 3.0),
+            &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", s.colour),
+        );
+        svg.text(lx + 26.0, ly + 1.0, 12.0, "start", &s.label);
+        lx += 36.0 + 7.0 * s.label.chars().count() as f64;
+    }
+    svg.finish()
 }

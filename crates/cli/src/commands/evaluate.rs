@@ -202,7 +202,8 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     Ok(())
 }
 
-fn render(
+/// The evaluation's files as (name, contents).
+pub fn render(
     results: &[person_search_core::evaluate::PoseResult],
     summary: &EvalSummary,
     eval: &EvalParams,

@@ -142,7 +142,14 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
     let ctx = HelpContext::new(&world.space, &world.rates, help, &config.planner)?;
     let plan = ctx.plan(strategy, a.seed)?;
-    let files = PlanFiles::render(&plan, &world, &config, a)?;
+    let inputs = InputsJson {
+        map: a.map.display().to_string(),
+        model: a.model.display().to_string(),
+        config: a.config.as_ref().map(|p| p.display().to_string()),
+        seed: a.seed,
+        robot_radius: config.map.robot_radius,
+    };
+    let files = PlanFiles::render(&plan, &world, &config, inputs)?;
     create_dir(&a.out)?;
     files.write(&a.out)?;
     print_summary(&plan, &files, &a.out);
@@ -162,7 +169,9 @@ pub struct PlanFiles {
 }
 
 impl PlanFiles {
-    fn render(plan: &Plan, world: &World, config: &Config, a: &PlanArgs) -> Result<Self> {
+    /// Renders the files of `plan` made in `world` with `config`; `inputs` is the provenance
+    /// written into plan.json.
+    pub fn render(plan: &Plan, world: &World, config: &Config, inputs: InputsJson) -> Result<Self> {
         let engine = match plan.strategy.engine() {
             person_search_core::planner::Engine::Dtmc => Engine::Dtmc,
             person_search_core::planner::Engine::Schedule => Engine::Schedule,
@@ -189,13 +198,6 @@ impl PlanFiles {
             headline.2
         );
         let xml = write_tree(&from_plan(plan), Some(&comment));
-        let inputs = InputsJson {
-            map: a.map.display().to_string(),
-            model: a.model.display().to_string(),
-            config: a.config.as_ref().map(|p| p.display().to_string()),
-            seed: a.seed,
-            robot_radius: config.map.robot_radius,
-        };
         let parameters = serde_json::to_value(&config.planner)?;
         let json = json_text(&plan_json(plan, &prediction, &exact, parameters, inputs))?;
         let title = format!(
@@ -234,7 +236,8 @@ impl PlanFiles {
     }
 }
 
-fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) {
+/// Prints what `plan` did.
+pub fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) {
     let (p, mtts, exact) = files.headline;
     let steps: Vec<String> = plan
         .tree
