@@ -7,7 +7,7 @@
 use std::sync::LazyLock;
 
 use person_search_core::model::{
-    ModelParams, PeopleModel, RateField, free_cells, learn_from_robot,
+    LearnParams, ModelParams, PeopleModel, RateField, free_cells, learn_from_robot,
 };
 use person_search_core::planner::{Engine, HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
