@@ -82,136 +82,259 @@ fn label(v: f64, step: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// The common canvas of both plots: white background, title, plot area with a y grid and
+/// ticks, axis labels, and a legend row at the bottom.
+struct Frame {
+    svg: Svg,
+    left: f64,
+    top: f64,
+    pw: f64,
+    ph: f64,
+    y0: f64,
+    y1: f64,
+    legend_x: f64,
+}
+
+impl Frame {
+    const LEFT: f64 = 62.0;
+    const RIGHT: f64 = 16.0;
+    const TOP: f64 = 40.0;
+    const BOTTOM: f64 = 78.0;
+
+    /// A canvas for `options` over its y range (or from 0 to just above `data_max`).
+    fn new(options: &BoxPlotOptions, data_max: f64) -> Self {
+        let (w, h) = (options.width, options.height);
+        let (y0, y1) = options
+            .y_range
+            .unwrap_or((0.0, if data_max > 0.0 { data_max * 1.05 } else { 1.0 }));
+        let mut svg = Svg::new(w, h);
+        svg.rect(0.0, 0.0, w, h, "fill=\"white\"");
+        svg.text(Self::LEFT, 22.0, 14.0, "start", &options.title);
+        let mut f = Self {
+            svg,
+            left: Self::LEFT,
+            top: Self::TOP,
+            pw: w - Self::LEFT - Self::RIGHT,
+            ph: h - Self::TOP - Self::BOTTOM,
+            y0,
+            y1,
+            legend_x: Self::LEFT,
+        };
+        f.y_grid();
+        f
+    }
+
+    fn span(&self) -> f64 {
+        (self.y1 - self.y0).max(1e-12)
+    }
+
+    /// Pixel row of a y value (clamped to the range).
+    fn y_px(&self, v: f64) -> f64 {
+        self.top + self.ph - (v.clamp(self.y0, self.y1) - self.y0) / self.span() * self.ph
+    }
+
+    fn y_grid(&mut self) {
+        let span = self.span();
+        let step = tick_step(span);
+        let mut t = (self.y0 / step).ceil() * step;
+        while t <= self.y1 + 1e-9 * span {
+            let y = self.y_px(t);
+            self.svg.line(
+                (self.left, y),
+                (self.left + self.pw, y),
+                "stroke=\"#dddddd\" stroke-width=\"1\"",
+            );
+            self.svg
+                .text(self.left - 6.0, y + 4.0, 11.0, "end", &label(t, step));
+            t += step;
+        }
+        self.svg.rect(
+            self.left,
+            self.top,
+            self.pw,
+            self.ph,
+            "fill=\"none\" stroke=\"#555555\" stroke-width=\"1\"",
+        );
+    }
+
+    /// Adds a legend entry; `swatch(svg, x, y)` draws its marker in a 22 × 12 box.
+    fn legend(&mut self, text: &str, swatch: impl FnOnce(&mut Svg, f64, f64)) {
+        let y = self.svg.height() - 18.0;
+        swatch(&mut self.svg, self.legend_x, y);
+        self.svg
+            .text(self.legend_x + 26.0, y + 1.0, 12.0, "start", text);
+        self.legend_x += 36.0 + 7.0 * text.chars().count() as f64;
+    }
+
+    /// Axis labels, then the document.
+    fn finish(mut self, options: &BoxPlotOptions) -> String {
+        let (l, t, pw, ph) = (self.left, self.top, self.pw, self.ph);
+        self.svg.text(
+            l + pw / 2.0,
+            t + ph + 34.0,
+            12.0,
+            "middle",
+            &options.x_label,
+        );
+        self.svg.raw(&format!(
+            "<text x=\"16\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" \
+             transform=\"rotate(-90 16 {})\" font-family=\"sans-serif\">{}</text>",
+            num(t + ph / 2.0),
+            num(t + ph / 2.0),
+            escape(&options.y_label)
+        ));
+        self.svg.finish()
+    }
+}
+
 /// The SVG of a box plot.
 pub fn box_plot(series: &[BoxSeries], options: &BoxPlotOptions) -> String {
-    let (w, h) = (options.width, options.height);
-    let (left, right, top, bottom) = (62.0, 16.0, 40.0, 78.0);
-    let pw = w - left - right;
-    let ph = h - top - bottom;
-    let (y0, y1) = options.y_range.unwrap_or_else(|| {
-        let max = series
-            .iter()
-            .flat_map(|s| s.samples.iter().flatten())
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(0.0, f64::max);
-        (0.0, if max > 0.0 { max * 1.05 } else { 1.0 })
-    });
-    let span = (y1 - y0).max(1e-12);
-    let y_px = |v: f64| top + ph - (v.clamp(y0, y1) - y0) / span * ph;
-    let mut svg = Svg::new(w, h);
-    svg.rect(0.0, 0.0, w, h, "fill=\"white\"");
-    svg.text(left, 22.0, 14.0, "start", &options.title);
-    // Grid and y ticks.
-    let step = tick_step(span);
-    let mut t = (y0 / step).ceil() * step;
-    while t <= y1 + 1e-9 * span {
-        let y = y_px(t);
-        svg.line(
-            (left, y),
-            (left + pw, y),
-            "stroke=\"#dddddd\" stroke-width=\"1\"",
-        );
-        svg.text(left - 6.0, y + 4.0, 11.0, "end", &label(t, step));
-        t += step;
-    }
-    svg.rect(
-        left,
-        top,
-        pw,
-        ph,
-        "fill=\"none\" stroke=\"#555555\" stroke-width=\"1\"",
-    );
-    // Boxes.
+    let data_max = series
+        .iter()
+        .flat_map(|s| s.samples.iter().flatten())
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut f = Frame::new(options, data_max);
     let nc = options.categories.len().max(1);
     let ns = series.len().max(1);
-    let cw = pw / nc as f64;
+    let cw = f.pw / nc as f64;
     let bw = (cw * 0.8 / ns as f64).min(40.0);
     for (c, cat) in options.categories.iter().enumerate() {
-        let cx = left + cw * (c as f64 + 0.5);
-        svg.text(cx, top + ph + 16.0, 11.0, "middle", cat);
+        let cx = f.left + cw * (c as f64 + 0.5);
+        f.svg.text(cx, f.top + f.ph + 16.0, 11.0, "middle", cat);
         for (k, s) in series.iter().enumerate() {
-            let Some(st) = s.samples.get(c).and_then(|v| Summary::of(v)) else {
+            let Some(values) = s.samples.get(c) else {
+                continue;
+            };
+            let Some(st) = Summary::of(values) else {
                 continue;
             };
             let x = cx + (k as f64 - (ns as f64 - 1.0) / 2.0) * bw;
-            let half = bw * 0.4;
-            let col = &s.colour;
-            let line = format!("stroke=\"{col}\" stroke-width=\"1.2\"");
-            svg.line((x, y_px(st.whisker_low)), (x, y_px(st.q1)), &line);
-            svg.line((x, y_px(st.q3)), (x, y_px(st.whisker_high)), &line);
-            svg.line(
-                (x - half / 2.0, y_px(st.whisker_low)),
-                (x + half / 2.0, y_px(st.whisker_low)),
-                &line,
-            );
-            svg.line(
-                (x - half / 2.0, y_px(st.whisker_high)),
-                (x + half / 2.0, y_px(st.whisker_high)),
-                &line,
-            );
-            let (ya, yb) = (y_px(st.q3), y_px(st.q1));
-            svg.rect(
-                x - half,
-                ya,
-                2.0 * half,
-                (yb - ya).max(0.5),
-                &format!(
-                    "fill=\"{col}\" fill-opacity=\"0.35\" stroke=\"{col}\" stroke-width=\"1.2\""
-                ),
-            );
-            svg.line(
-                (x - half, y_px(st.median)),
-                (x + half, y_px(st.median)),
-                &format!("stroke=\"{col}\" stroke-width=\"2.4\""),
-            );
-            if let Some(v) = s.samples.get(c) {
-                for &o in v
-                    .iter()
-                    .filter(|&&o| o < st.whisker_low || o > st.whisker_high)
-                {
-                    svg.circle(
-                        x,
-                        y_px(o),
-                        1.8,
-                        &format!("fill=\"none\" stroke=\"{col}\" stroke-width=\"0.8\""),
-                    );
-                }
-            }
+            draw_box(&mut f, x, bw * 0.4, &st, &s.colour, values);
         }
     }
-    // Axis labels and legend.
-    svg.text(
-        left + pw / 2.0,
-        top + ph + 34.0,
-        12.0,
-        "middle",
-        &options.x_label,
-    );
-    svg.raw(&format!(
-        "<text x=\"16\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" \
-         transform=\"rotate(-90 16 {})\" font-family=\"sans-serif\">{}</text>",
-        num(top + ph / 2.0),
-        num(top + ph / 2.0),
-        escape(&options.y_label)
-    ));
-    let mut lx = left;
-    let ly = h - 18.0;
     for s in series {
-        svg.rect(
-            lx,
-            ly - 9.0,
-            12.0,
-            12.0,
-            &format!(
-                "fill=\"{}\" fill-opacity=\"0.6\" stroke=\"{}\"",
-                s.colour, s.colour
-            ),
-        );
-        svg.text(lx + 16.0, ly + 1.0, 12.0, "start", &s.label);
-        lx += 24.0 + 7.5 * s.label.chars().count() as f64;
+        f.legend(&s.label, |svg, x, y| {
+            svg.rect(
+                x,
+                y - 9.0,
+                12.0,
+                12.0,
+                &format!(
+                    "fill=\"{}\" fill-opacity=\"0.6\" stroke=\"{}\"",
+                    s.colour, s.colour
+                ),
+            );
+        });
     }
-    svg.finish()
+    f.finish(options)
+}
+
+/// One box (quartiles, median, whiskers, outliers) centred at `x`, `half` pixels wide each side.
+fn draw_box(f: &mut Frame, x: f64, half: f64, st: &Summary, col: &str, values: &[f64]) {
+    let line = format!("stroke=\"{col}\" stroke-width=\"1.2\"");
+    let (lo, q1, med, q3, hi) = (
+        f.y_px(st.whisker_low),
+        f.y_px(st.q1),
+        f.y_px(st.median),
+        f.y_px(st.q3),
+        f.y_px(st.whisker_high),
+    );
+    f.svg.line((x, lo), (x, q1), &line);
+    f.svg.line((x, q3), (x, hi), &line);
+    f.svg
+        .line((x - half / 2.0, lo), (x + half / 2.0, lo), &line);
+    f.svg
+        .line((x - half / 2.0, hi), (x + half / 2.0, hi), &line);
+    f.svg.rect(
+        x - half,
+        q3,
+        2.0 * half,
+        (q1 - q3).max(0.5),
+        &format!("fill=\"{col}\" fill-opacity=\"0.35\" stroke=\"{col}\" stroke-width=\"1.2\""),
+    );
+    f.svg.line(
+        (x - half, med),
+        (x + half, med),
+        &format!("stroke=\"{col}\" stroke-width=\"2.4\""),
+    );
+    for &o in values
+        .iter()
+        .filter(|&&o| o < st.whisker_low || o > st.whisker_high)
+    {
+        let y = f.y_px(o);
+        f.svg.circle(
+            x,
+            y,
+            1.8,
+            &format!("fill=\"none\" stroke=\"{col}\" stroke-width=\"0.8\""),
+        );
+    }
+}
+
+/// One curve of a line plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineSeries {
+    /// Legend label.
+    pub label: String,
+    /// CSS colour.
+    pub colour: String,
+    /// Dashed line (e.g. the exact curve next to the prediction).
+    pub dashed: bool,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values.
+    pub y: Vec<f64>,
+}
+
+/// The SVG of a line plot with a legend (x from 0; `options.categories` is unused).
+pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
+    let finite_max =
+        |it: &mut dyn Iterator<Item = f64>| it.filter(|x| x.is_finite()).fold(0.0, f64::max);
+    let x_max = finite_max(&mut series.iter().flat_map(|s| s.x.iter().copied())).max(1e-9);
+    let y_max = finite_max(&mut series.iter().flat_map(|s| s.y.iter().copied()));
+    let mut f = Frame::new(options, y_max);
+    let x_px = |f: &Frame, x: f64| f.left + x / x_max * f.pw;
+    let xs = tick_step(x_max);
+    let mut t = 0.0;
+    while t <= x_max + 1e-9 * x_max {
+        let (x, y) = (x_px(&f, t), f.top + f.ph);
+        f.svg.line(
+            (x, y),
+            (x, y + 4.0),
+            "stroke=\"#555555\" stroke-width=\"1\"",
+        );
+        f.svg.text(x, y + 16.0, 11.0, "middle", &label(t, xs));
+        t += xs;
+    }
+    let style = |s: &LineSeries| {
+        format!(
+            "stroke=\"{}\" stroke-width=\"2\"{}",
+            s.colour,
+            if s.dashed {
+                " stroke-dasharray=\"6 4\""
+            } else {
+                ""
+            }
+        )
+    };
+    for s in series {
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(a, b)| a.is_finite() && b.is_finite())
+                .map(|(&a, &b)| (x_px(&f, a), f.y_px(b)))
+                .collect();
+        f.svg.polyline(&pts, &style(s));
+    }
+    for s in series {
+        let st = style(s);
+        f.legend(&s.label, |svg, x, y| {
+            svg.line((x, y - 3.0), (x + 22.0, y - 3.0), &st);
+        });
+    }
+    f.finish(options)
 }
 
 #[cfg(test)]
@@ -271,132 +394,4 @@ mod tests {
         );
         assert_eq!(tick_step(300.0), 50.0);
     }
-}
-
-/// One curve of a line plot.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LineSeries {
-    /// Legend label.
-    pub label: String,
-    /// CSS colour.
-    pub colour: String,
-    /// Dashed line (e.g. the exact curve next to the prediction).
-    pub dashed: bool,
-    /// x values.
-    pub x: Vec<f64>,
-    /// y values.
-    pub y: Vec<f64>,
-}
-
-/// The SVG of a line plot with a legend (axes from 0; `options.categories` is unused).
-pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
-    let (w, h) = (options.width, options.height);
-    let (left, right, top, bottom) = (62.0, 16.0, 40.0, 78.0);
-    let pw = w - left - right;
-    let ph = h - top - bottom;
-    let x_max = series
-        .iter()
-        .flat_map(|s| s.x.iter())
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max)
-        .max(1e-9);
-    let (y0, y1) = options.y_range.unwrap_or_else(|| {
-        let m = series
-            .iter()
-            .flat_map(|s| s.y.iter())
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(0.0, f64::max);
-        (0.0, if m > 0.0 { m * 1.05 } else { 1.0 })
-    });
-    let span = (y1 - y0).max(1e-12);
-    let px = |x: f64, y: f64| {
-        (
-            left + x / x_max * pw,
-            top + ph - (y.clamp(y0, y1) - y0) / span * ph,
-        )
-    };
-    let mut svg = Svg::new(w, h);
-    svg.rect(0.0, 0.0, w, h, "fill=\"white\"");
-    svg.text(left, 22.0, 14.0, "start", &options.title);
-    let ys = tick_step(span);
-    let mut t = (y0 / ys).ceil() * ys;
-    while t <= y1 + 1e-9 * span {
-        let (_, y) = px(0.0, t);
-        svg.line(
-            (left, y),
-            (left + pw, y),
-            "stroke=\"#dddddd\" stroke-width=\"1\"",
-        );
-        svg.text(left - 6.0, y + 4.0, 11.0, "end", &label(t, ys));
-        t += ys;
-    }
-    let xs = tick_step(x_max);
-    let mut t = 0.0;
-    while t <= x_max + 1e-9 * x_max {
-        let (x, _) = px(t, y0);
-        svg.line(
-            (x, top + ph),
-            (x, top + ph + 4.0),
-            "stroke=\"#555555\" stroke-width=\"1\"",
-        );
-        svg.text(x, top + ph + 16.0, 11.0, "middle", &label(t, xs));
-        t += xs;
-    }
-    svg.rect(
-        left,
-        top,
-        pw,
-        ph,
-        "fill=\"none\" stroke=\"#555555\" stroke-width=\"1\"",
-    );
-    for s in series {
-        let pts: Vec<(f64, f64)> =
-            s.x.iter()
-                .zip(&s.y)
-                .filter(|(a, b)| a.is_finite() && b.is_finite())
-                .map(|(&a, &b)| px(a, b))
-                .collect();
-        let dash = if s.dashed {
-            " stroke-dasharray=\"6 4\""
-        } else {
-            ""
-        };
-        svg.polyline(
-            &pts,
-            &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", s.colour),
-        );
-    }
-    svg.text(
-        left + pw / 2.0,
-        top + ph + 34.0,
-        12.0,
-        "middle",
-        &options.x_label,
-    );
-    svg.raw(&format!(
-        "<text x=\"16\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" \
-         transform=\"rotate(-90 16 {})\" font-family=\"sans-serif\">{}</text>",
-        num(top + ph / 2.0),
-        num(top + ph / 2.0),
-        escape(&options.y_label)
-    ));
-    let mut lx = left;
-    let ly = h - 18.0;
-    for s in series {
-        let dash = if s.dashed {
-            " stroke-dasharray=\"6 4\""
-        } else {
-            ""
-        };
-        svg.line(
-            (lx, ly - 3.0),
-            (lx + 22.0, ly - 3.0),
-            &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", s.colour),
-        );
-        svg.text(lx + 26.0, ly + 1.0, 12.0, "start", &s.label);
-        lx += 36.0 + 7.0 * s.label.chars().count() as f64;
-    }
-    svg.finish()
 }
