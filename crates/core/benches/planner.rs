@@ -6,9 +6,7 @@
 
 use std::sync::LazyLock;
 
-use person_search_core::model::{
-    LearnParams, ModelParams, PeopleModel, RateField, free_cells, learn_from_robot,
-};
+use person_search_core::model::{LearnParams, ModelParams, RateField};
 use person_search_core::planner::{Engine, HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::world::{DemoParams, generate_demo};
@@ -34,19 +32,7 @@ static WORLD: LazyLock<Bench> = LazyLock::new(|| {
         bin_length: 86_400.0,
         ..ModelParams::default()
     };
-    let mut model = PeopleModel::over_map(&grid, &params).unwrap();
-    let free = free_cells(&grid, model.geometry());
-    let poses: Vec<_> = demo.poses().copied().collect();
-    let tracks: Vec<_> = demo.tracks().copied().collect();
-    learn_from_robot(
-        &mut model,
-        &free,
-        &poses,
-        &tracks,
-        &LearnParams::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (model, _) = demo.learn_model(&params, &LearnParams::default()).unwrap();
     let stor = demo.world.place("stor").unwrap();
     Bench {
         space: PlanningSpace::new(&grid, 0.3).unwrap(),

@@ -5,7 +5,10 @@ use super::people::{PathCache, TruthSampler};
 use super::rates::RateParams;
 use super::truth::Truth;
 use super::{World, WorldError};
-use crate::model::{Pose, TrackPoint};
+use crate::model::{
+    LearnError, LearnParams, LearnStats, ModelError, ModelParams, PeopleModel, Pose, TrackPoint,
+    free_cells, learn_from_robot,
+};
 
 /// Largest number of patrol days (a year).
 pub const MAX_DAYS: usize = 366;
@@ -77,6 +80,36 @@ impl Demo {
     pub fn tracks(&self) -> impl Iterator<Item = &TrackPoint> {
         self.days.iter().flat_map(|d| &d.tracks)
     }
+
+    /// A people model over the world's map learned from the patrol logs, as `person-search
+    /// learn` would from `poses.csv` and `tracks.csv`.
+    ///
+    /// # Errors
+    /// [`DemoLearnError`] for invalid parameters.
+    pub fn learn_model(
+        &self,
+        model: &ModelParams,
+        learn: &LearnParams,
+    ) -> Result<(PeopleModel, LearnStats), DemoLearnError> {
+        let grid = self.world.grid();
+        let mut m = PeopleModel::over_map(grid, model)?;
+        let free = free_cells(grid, m.geometry());
+        let poses: Vec<Pose> = self.poses().copied().collect();
+        let tracks: Vec<TrackPoint> = self.tracks().copied().collect();
+        let stats = learn_from_robot(&mut m, &free, &poses, &tracks, learn, &mut |_, _| {})?;
+        Ok((m, stats))
+    }
+}
+
+/// Why a model could not be learned from the demo logs.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoLearnError {
+    /// Invalid model parameters.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Invalid learning parameters.
+    #[error(transparent)]
+    Learn(#[from] LearnError),
 }
 
 /// Generates the demo world, patrols it for `params.days` days and (optionally) estimates the

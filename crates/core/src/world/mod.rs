@@ -56,7 +56,7 @@ use crate::planning::PlanError;
 pub use building::{
     Building, HEIGHT_M, NamedPlace, RESOLUTION, Rect, Room, RoomKind, WIDTH_M, Waypoint,
 };
-pub use demo::{Demo, DemoParams, DemoStage, MAX_DAYS, generate_demo};
+pub use demo::{Demo, DemoLearnError, DemoParams, DemoStage, MAX_DAYS, generate_demo};
 pub use patrol::{DayLog, Patrol, PatrolParams, PerceptionParams};
 pub use people::{PathCache, Person, StayInfo, TruthSampler};
 pub use rates::{RateParams, TruthRates};

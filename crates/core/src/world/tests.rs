@@ -5,7 +5,7 @@ use std::sync::LazyLock;
 
 use super::*;
 use crate::grid::{Occupancy, Point};
-use crate::model::{LearnParams, ModelParams, PeopleModel, free_cells, learn_from_robot};
+use crate::model::{LearnParams, ModelParams};
 use crate::planning::PlanningSpace;
 
 /// The default demo (2 days, seed 1), generated once for the tests that need the logs.
@@ -360,33 +360,9 @@ fn busy_places_are_busy_in_the_logs() {
     assert!(cafe > 2 * near("cafe", 8..11));
 }
 
-/// Spearman's rank correlation (average ranks for ties).
+/// Spearman's rank correlation (the library's, see `crate::stats`).
 fn spearman(a: &[f64], b: &[f64]) -> f64 {
-    fn ranks(v: &[f64]) -> Vec<f64> {
-        let mut idx: Vec<usize> = (0..v.len()).collect();
-        idx.sort_by(|&i, &j| v[i].total_cmp(&v[j]));
-        let mut r = vec![0.0; v.len()];
-        let mut k = 0;
-        while k < idx.len() {
-            let mut e = k;
-            while e + 1 < idx.len() && v[idx[e + 1]] == v[idx[k]] {
-                e += 1;
-            }
-            let avg = (k + e) as f64 / 2.0 + 1.0;
-            for &i in &idx[k..=e] {
-                r[i] = avg;
-            }
-            k = e + 1;
-        }
-        r
-    }
-    let (ra, rb) = (ranks(a), ranks(b));
-    let n = a.len() as f64;
-    let (ma, mb) = (ra.iter().sum::<f64>() / n, rb.iter().sum::<f64>() / n);
-    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = ra.iter().map(|x| (x - ma) * (x - ma)).sum();
-    let vb: f64 = rb.iter().map(|y| (y - mb) * (y - mb)).sum();
-    cov / (va * vb).sqrt()
+    crate::stats::spearman(a, b).expect("two non-constant samples")
 }
 
 #[test]
@@ -400,21 +376,8 @@ fn spearman_of_known_orders() {
 fn learning_from_the_logs_recovers_the_truths_spatial_pattern() {
     let demo = &*DEMO;
     let truth = demo.truth.expected.as_ref().unwrap();
-    let grid = demo.world.grid();
     let params = ModelParams::default();
-    let mut model = PeopleModel::over_map(grid, &params).unwrap();
-    let free = free_cells(grid, model.geometry());
-    let poses: Vec<_> = demo.poses().copied().collect();
-    let tracks: Vec<_> = demo.tracks().copied().collect();
-    learn_from_robot(
-        &mut model,
-        &free,
-        &poses,
-        &tracks,
-        &LearnParams::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (model, _) = demo.learn_model(&params, &LearnParams::default()).unwrap();
     let g = *model.geometry();
     let truth_at =
         |cell: usize, bin: usize| truth.event_rate_at(g.index_centre(cell), bin).unwrap();
