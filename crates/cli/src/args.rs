@@ -30,6 +30,9 @@ pub enum Command {
     Plan(crate::commands::plan::PlanArgs),
     /// Compare the strategies from many start poses under the model (paper Fig. 5 and 6).
     Evaluate(crate::commands::evaluate::EvaluateArgs),
+    /// Simulated field trials: every strategy plans online and runs K times per help location
+    /// (paper Table I, Fig. 8 and 9): runs.csv, table.json, table.md, time.svg.
+    Trials(crate::commands::trials::TrialsArgs),
     /// Print the default configuration (TOML) to start a config file from.
     Config,
     /// Inspect a people model: info, query a point, render a heat map.

@@ -7,5 +7,6 @@ mod map;
 mod model_commands;
 mod plan;
 mod real_maps;
+mod trials;
 mod util;
 mod world;

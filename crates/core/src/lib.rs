@@ -6,6 +6,8 @@
 //! - [`model`]: the people occurrence model (Gamma–Poisson rates per cell and time bin) and
 //!   learning it from robot logs or fixed sensors;
 //! - [`planning`]: the inflated planning space, A* paths and Dijkstra distance fields.
+//! - [`execution`]: executing trees on a robot (the robot interface, the leaves, a simulator)
+//!   and simulated field trials.
 //! - [`world`]: the built-in demo world (a university ground floor), its truth people process
 //!   and a patrolling robot that logs poses and people tracks.
 //!
@@ -25,6 +27,7 @@
 
 pub mod actions;
 pub mod evaluate;
+pub mod execution;
 pub mod grid;
 pub mod model;
 pub mod planner;

@@ -14,4 +14,5 @@ pub mod logs;
 pub mod map;
 pub mod model_file;
 pub mod plan_file;
+pub mod trials_file;
 pub mod world;

@@ -7,6 +7,7 @@ pub mod learn;
 mod map;
 pub mod model;
 pub mod plan;
+pub mod trials;
 pub mod world;
 
 use anyhow::Result;
@@ -21,6 +22,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Learn(a) => learn::run(&a),
         Command::Plan(a) => plan::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
+        Command::Trials(a) => trials::run(&a),
         Command::Config => {
             print!("{}", person_search_io::config::Config::defaults_toml());
             Ok(())

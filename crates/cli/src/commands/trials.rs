@@ -1,0 +1,468 @@
+//! `person-search trials`: simulated field trials (paper §V-B, Table I, Fig. 8 and 9): from each
+//! help location every strategy plans online and runs K times in a simulated world whose people
+//! come from the demo truth, a model's rates, a replayed track log, or the model's own
+//! assumptions (calibration).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{ArgGroup, Args};
+use indicatif::{ProgressBar, ProgressStyle};
+use person_search_core::execution::people::{DEFAULT_DWELL, ModelPeople, People, Replay};
+use person_search_core::execution::sim::{Sight, SimParams, SimWorld};
+use person_search_core::execution::trials::{
+    HelpPlace, StartTimes, TableRow, TrialInputs, TrialParams, Trials, run_trials, summarize,
+};
+use person_search_core::planner::Strategy;
+use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
+use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::logs::read_tracks;
+use person_search_io::model_file::{MODEL_SCHEMA, parse_model};
+use person_search_io::trials_file::{
+    TrialsMeta, method_name, runs_csv, start_times_text, table_json, table_md,
+};
+use person_search_io::world::{parse_truth, read_places};
+use person_search_report::plan_svg::strategy_colour;
+use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot};
+
+use crate::commands::evaluate::parse_strategies;
+use crate::commands::model::BinChoice;
+use crate::commands::plan::{World, load_config, parse_point};
+
+/// `person-search trials`
+#[derive(Debug, Args)]
+#[command(group(
+    ArgGroup::new("people").required(true).args(["truth", "replay", "calibration"])
+))]
+pub struct TrialsArgs {
+    /// The map_server YAML file.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// The people model the robot plans with (JSON from `learn` or `import`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The simulated people: the `truth.json` of `world demo`, or a model JSON (people then
+    /// appear at that model's rates and stay for --dwell seconds).
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// The simulated people: a tracks CSV `t,track_id,x,y` in the map frame (e.g. from
+    /// `import eth-ucy|edinburgh`), replayed from a random (or --replay-offset) time and looped.
+    #[arg(long)]
+    pub replay: Option<PathBuf>,
+    /// The simulated people follow the planning model's own assumptions: Poisson appearances at
+    /// its rates, found on appearance within r (for checking the simulator and the analysis).
+    #[arg(long)]
+    pub calibration: bool,
+    /// A help location `X,Y` (metres, map frame), `NAME=X,Y`, or a name from --places; repeat
+    /// for several.
+    #[arg(long, required = true, allow_hyphen_values = true)]
+    pub at: Vec<String>,
+    /// The `places.json` of `world demo`, for --at NAME.
+    #[arg(long)]
+    pub places: Option<PathBuf>,
+    /// Runs per strategy and help location.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Seed of the start times, plans, people and navigation failures.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Strategies, comma-separated (default: all seven).
+    #[arg(long, value_delimiter = ',')]
+    pub strategies: Option<Vec<String>>,
+    /// Start the runs within this time bin (and plan for it); default: start times spread over
+    /// every bin in which the model observed anything, each run planned for its own bin.
+    #[command(flatten)]
+    pub when: BinChoice,
+    /// Days the start times are spread over (the paper ran trials on five working days).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=366))]
+    pub days: u32,
+    /// Replay: start every run this many seconds into the log (default: a random time).
+    #[arg(long)]
+    pub replay_offset: Option<f64>,
+    /// Dwell time of the people of a model given to --truth, seconds.
+    #[arg(long, default_value_t = DEFAULT_DWELL)]
+    pub dwell: f64,
+    /// Robot speed in m/s (default: the planner's v̄).
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// Mean distance between the simulated robot's navigation failures, metres (default: the
+    /// planner's l_fail).
+    #[arg(long)]
+    pub l_fail: Option<f64>,
+    /// Simulation time step in seconds (at most 0.1).
+    #[arg(long, default_value_t = 0.1)]
+    pub dt: f64,
+    /// Longest run in seconds; a tree still running then fails the run.
+    #[arg(long, default_value_t = 1800.0)]
+    pub max_time: f64,
+    /// How long a person must stay within r (and in view) to count as found, seconds (the
+    /// paper's 3 s).
+    #[arg(long, default_value_t = 3.0)]
+    pub confirm: f64,
+    /// Field of view in degrees (360: all around).
+    #[arg(long, default_value_t = 360.0)]
+    pub fov: f64,
+    /// What blocks the view: walls (connected wall structure; furniture does not), all
+    /// (every occupied cell), none.
+    #[arg(long, default_value = "walls")]
+    pub sight: String,
+    /// Configuration file (TOML): planner, map and model parameters.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output folder for runs.csv, table.json, table.md and time.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Parses the help locations.
+fn parse_places(a: &TrialsArgs) -> Result<Vec<HelpPlace>> {
+    let named = match &a.places {
+        Some(p) => read_places(p)?,
+        None => Vec::new(),
+    };
+    let mut out: Vec<HelpPlace> = Vec::new();
+    for text in &a.at {
+        let text = text.trim();
+        let (name, point) = if let Some((name, xy)) = text.split_once('=') {
+            (name.trim().to_string(), parse_point("--at", xy)?)
+        } else if text.contains(',') {
+            (
+                text.replace(',', ";").replace(' ', ""),
+                parse_point("--at", text)?,
+            )
+        } else {
+            let Some(p) = named.iter().find(|p| p.name == text) else {
+                if a.places.is_none() {
+                    bail!(
+                        "--at {text:?}: expected X,Y or NAME=X,Y in metres (a bare name needs \
+                         --places)"
+                    );
+                }
+                let names: Vec<&str> = named.iter().map(|p| p.name.as_str()).collect();
+                bail!(
+                    "--at {text:?}: no such place in {} (it has: {})",
+                    a.places
+                        .as_ref()
+                        .map_or(String::new(), |p| p.display().to_string()),
+                    names.join(", ")
+                );
+            };
+            (p.name.clone(), p.point())
+        };
+        if name.is_empty()
+            || name.len() > 40
+            || name
+                .chars()
+                .any(|c| c == ',' || c == '"' || c == '|' || c.is_control())
+        {
+            bail!(
+                "--at {text:?}: the name {name:?} must be 1 to 40 characters without commas, \
+                 quotes or '|'"
+            );
+        }
+        if out.iter().any(|p| p.name == name) {
+            bail!("--at {text:?}: the help location {name:?} is given twice");
+        }
+        out.push(HelpPlace { name, point });
+    }
+    Ok(out)
+}
+
+/// The simulated people from --truth / --replay / --calibration.
+fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(People, Vec<String>)> {
+    let mut warnings = Vec::new();
+    if let Some(path) = &a.truth {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read the file", path.display()))?;
+        let schema = serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|v| v.get("schema").and_then(|s| s.as_str()).map(str::to_owned));
+        return match schema.as_deref() {
+            Some(TRUTH_SCHEMA) => {
+                let truth = parse_truth(path, &text)?;
+                let sampler = TruthSampler::new(&truth, &world.map.grid).with_context(|| {
+                    format!("{}: the truth does not fit the map", path.display())
+                })?;
+                Ok((People::Truth(Box::new(sampler)), warnings))
+            }
+            Some(MODEL_SCHEMA) => {
+                if !(a.dwell.is_finite() && a.dwell > 0.0) {
+                    bail!("--dwell {}: expected a positive number of seconds", a.dwell);
+                }
+                let (model, _) = parse_model(path, &text)?;
+                Ok((
+                    People::Model(ModelPeople::new(&model, a.dwell, Some(sim.free_cells()))),
+                    warnings,
+                ))
+            }
+            _ => bail!(
+                "{}: --truth expects the truth.json of `world demo` (schema {TRUTH_SCHEMA:?}) or \
+                 a model JSON (schema {MODEL_SCHEMA:?})",
+                path.display()
+            ),
+        };
+    }
+    if let Some(path) = &a.replay {
+        let points = read_tracks(path)?;
+        let replay = Replay::new(&points, world.map.grid.geometry())
+            .with_context(|| format!("--replay {}", path.display()))?;
+        let (n, on) = replay.points();
+        if on < n {
+            warnings.push(format!(
+                "{}: {} of {n} track points lie outside the map",
+                path.display(),
+                n - on
+            ));
+        }
+        if let Some(o) = a.replay_offset
+            && o > replay.span()
+        {
+            bail!(
+                "--replay-offset {o}: the log {} spans only {:.1} s",
+                path.display(),
+                replay.span()
+            );
+        }
+        return Ok((People::Replay(replay), warnings));
+    }
+    Ok((People::Calibration, warnings))
+}
+
+/// Runs `trials`.
+pub fn run(a: &TrialsArgs) -> Result<()> {
+    let config = load_config(a.config.as_deref())?;
+    let strategies = parse_strategies(a.strategies.as_deref())?;
+    if a.runs == 0 {
+        bail!("--runs 0: expected at least one run");
+    }
+    if a.threads == Some(0) {
+        bail!("--threads 0: expected at least one thread");
+    }
+    let sight = Sight::from_id(a.sight.trim())
+        .with_context(|| format!("--sight {:?}: expected walls, all or none", a.sight))?;
+    let actions = &config.planner.actions;
+    let sim = SimParams {
+        dt: a.dt,
+        speed: a.speed.unwrap_or(actions.speed),
+        l_fail: a.l_fail.unwrap_or(actions.l_fail),
+        detection_radius: actions.detection_radius,
+        fov_deg: a.fov,
+        confirm_time: a.confirm,
+        sight,
+        max_time: a.max_time,
+        ..SimParams::default()
+    };
+    sim.validate().map_err(|m| {
+        let flag = match m.split(' ').next().unwrap_or("") {
+            "dt" => "--dt",
+            "speed" => "--speed",
+            "l_fail" => "--l-fail",
+            "max_time" => "--max-time",
+            "fov_deg" => "--fov",
+            "confirm_time" => "--confirm",
+            _ => "the simulation",
+        };
+        anyhow::anyhow!("{flag}: {m}")
+    })?;
+    if let Some(o) = a.replay_offset {
+        if a.replay.is_none() {
+            bail!("--replay-offset needs --replay");
+        }
+        if !(o.is_finite() && o >= 0.0) {
+            bail!("--replay-offset {o}: expected seconds >= 0");
+        }
+    }
+    let places = parse_places(a)?;
+    let world = World::load(
+        &a.map,
+        &a.model,
+        &BinChoice {
+            time: None,
+            bin: None,
+        },
+        &config,
+    )?;
+    let start = if a.when.time.is_some() || a.when.bin.is_some() {
+        StartTimes::Bin(a.when.resolve_or_busiest(&world.model)?)
+    } else {
+        StartTimes::Observed
+    };
+    let sim_world = SimWorld::new(&world.map.grid, &world.space, sight);
+    let (people, mut warnings) = load_people(a, &world, &sim_world)?;
+    let params = TrialParams {
+        runs: a.runs,
+        seed: a.seed,
+        strategies: strategies.clone(),
+        start,
+        days: a.days,
+        replay_offset: a.replay_offset,
+        sim,
+    };
+    let inputs = TrialInputs {
+        world: &sim_world,
+        model: &world.model,
+        planner: &config.planner,
+        people: &people,
+        places: &places,
+    };
+    let total = (places.len() * a.runs) as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::new(total).with_style(
+            ProgressStyle::with_template("trials {bar:40} {pos}/{len} runs {elapsed} (eta {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        )
+    } else {
+        ProgressBar::hidden()
+    };
+    let clock = std::time::Instant::now();
+    let go = || {
+        run_trials(&inputs, &params, &|done, _| {
+            bar.set_position(done as u64);
+        })
+    };
+    let mut trials = match a.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("cannot start the worker threads")?
+            .install(go),
+        None => go(),
+    }?;
+    bar.finish_and_clear();
+    let elapsed = clock.elapsed().as_secs_f64();
+    warnings.append(&mut trials.warnings);
+    trials.warnings = warnings;
+    let rows = summarize(&trials, &strategies);
+    let observed: Vec<usize> = (0..world.model.bins().count())
+        .filter(|&b| world.model.observed_count(b) > 0)
+        .collect();
+    let mut inputs_meta = vec![
+        ("map".to_string(), a.map.display().to_string()),
+        ("model".to_string(), a.model.display().to_string()),
+    ];
+    if let Some(p) = &a.truth {
+        inputs_meta.push(("truth".into(), p.display().to_string()));
+    }
+    if let Some(p) = &a.replay {
+        inputs_meta.push(("replay".into(), p.display().to_string()));
+    }
+    if let Some(p) = &a.config {
+        inputs_meta.push(("config".into(), p.display().to_string()));
+    }
+    let meta = TrialsMeta {
+        people: people.kind().to_string(),
+        inputs: inputs_meta,
+        runs: a.runs,
+        seed: a.seed,
+        strategies: strategies.clone(),
+        start_times: match (&people, start) {
+            (People::Replay(_), StartTimes::Observed) => {
+                "log times (planned for their own bins)".to_string()
+            }
+            _ => start_times_text(start, world.model.bins().bin_length(), &observed),
+        },
+        days: a.days,
+        t_max: actions.t_max,
+        period: world.model.bins().period(),
+        simulation: sim,
+    };
+    let files = render(&trials, &rows, &meta)?;
+    create_dir(&a.out)?;
+    for (name, text) in &files {
+        write_atomic(&a.out.join(name), text.as_bytes())?;
+    }
+    print_summary(&trials, &rows, elapsed, &a.out);
+    Ok(())
+}
+
+/// The files of the trials as (name, contents), rendered before anything is written.
+pub fn render(
+    trials: &Trials,
+    rows: &[TableRow],
+    meta: &TrialsMeta,
+) -> Result<Vec<(&'static str, String)>> {
+    Ok(vec![
+        ("runs.csv", runs_csv(trials, meta)),
+        (
+            "table.json",
+            table_json(trials, rows, meta).context("cannot encode table.json")?,
+        ),
+        ("table.md", table_md(trials, rows, meta)),
+        ("time.svg", time_figure(trials, &meta.strategies)),
+    ])
+}
+
+/// Box plots of t_r of the successful runs per method and help location (paper Fig. 8, 9).
+pub fn time_figure(trials: &Trials, strategies: &[Strategy]) -> String {
+    let series = strategies
+        .iter()
+        .map(|&s| BoxSeries {
+            label: method_name(s).to_string(),
+            colour: strategy_colour(s.id()).to_string(),
+            samples: (0..trials.places.len())
+                .map(|p| {
+                    trials
+                        .records
+                        .iter()
+                        .filter(|r| r.place == p && r.strategy == s && r.outcome.success)
+                        .map(|r| r.outcome.duration)
+                        .collect()
+                })
+                .collect(),
+        })
+        .collect::<Vec<_>>();
+    let runs = trials
+        .records
+        .iter()
+        .filter(|r| r.place == 0 && r.strategy == strategies[0])
+        .count();
+    box_plot(
+        &series,
+        &BoxPlotOptions {
+            title: format!(
+                "t_r of the successful runs ({runs} runs per method and place; paper Fig. 8 and 9)"
+            ),
+            categories: trials.places.iter().map(|p| p.name.clone()).collect(),
+            x_label: "help location".into(),
+            y_label: "t_r [s]".into(),
+            ..BoxPlotOptions::default()
+        },
+    )
+}
+
+fn print_summary(trials: &Trials, rows: &[TableRow], elapsed: f64, out: &Path) {
+    println!("{} runs in {elapsed:.1} s", trials.records.len());
+    println!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
+    for r in rows {
+        let tr = r.t_r.map_or_else(
+            || "-".to_string(),
+            |s| format!("{:.1} ± {:.1}", s.mean, s.std),
+        );
+        let ps = r
+            .p_s_tmax
+            .map_or_else(|| "-".to_string(), |s| format!("{:.2}", s.mean));
+        let mu = r
+            .mu_r_inv
+            .map_or_else(|| "-".to_string(), |s| format!("{:.1}", s.mean));
+        println!(
+            "{:<12} {:<11} {:>5.1} %  {:<16} {:<13} {}",
+            trials.places[r.place].name,
+            method_name(r.strategy),
+            100.0 * r.p_success,
+            tr,
+            ps,
+            mu
+        );
+    }
+    for w in &trials.warnings {
+        println!("warning: {w}");
+    }
+    println!(
+        "wrote {}/runs.csv, table.json, table.md, time.svg",
+        out.display()
+    );
+}

@@ -1,0 +1,700 @@
+//! Simulated field trials (paper §V-B, Table I and Fig. 8–9; SPEC §9).
+//!
+//! For every help location and run i = 0..K, a start time is drawn; at that time every
+//! strategy plans online from the people model (the model's time bin of the start time, as the
+//! robot in the paper did) and its tree is executed by the [`Simulator`] until it returns: a
+//! run succeeds when the tree returns SUCCESS (a person was found and the robot is back at the
+//! help location, after t_r seconds) and fails when it returns FAILURE or is still running at
+//! [`SimParams::max_time`].
+//!
+//! The strategies are interleaved in a paired design: run i of every strategy starts at the same
+//! time in the same world (the same people), and `psbt`, `psbt-exact` and `nw` plan with the
+//! same seed (the same sampled places); only each run's navigation failures are drawn
+//! separately. This compensates time-of-day effects (the reason the paper alternated the
+//! strategies) and makes differences between strategies sharper.
+//!
+//! # Start times
+//! - [`StartTimes::Bin`]: uniform within one time bin of the model, on a day drawn uniformly
+//!   from `0..days`;
+//! - [`StartTimes::Observed`]: uniform over the bins in which the model observed any cell (for
+//!   the demo world: the patrol's working hours), on a random day.
+//!
+//! For a replayed log the clock is the log's: a run starts at the log time
+//! `start + offset` (a fixed offset, or uniform over the log's span), and the model is
+//! planned for the bin of that time unless a bin is given.
+//!
+//! # Determinism
+//! Run i at place p draws its start time, plan seed and people from seeds derived from
+//! (seed, p, i), and each strategy's navigation failures from (seed, p, i, strategy); runs are
+//! simulated in parallel (rayon) and collected in order, so the records never depend on the
+//! number of threads.
+
+use std::collections::BTreeMap;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+use thiserror::Error;
+
+use super::leaves::{LeafKind, LeafOutcome, SearchLeaf, executable_tree, step_name};
+use super::mix_seed;
+use super::people::{Crowd, People};
+use super::robot::{Robot, RobotPose};
+use super::sim::{SimParams, SimWorld, Simulator};
+use crate::grid::Point;
+use crate::model::{PeopleModel, RateField};
+use crate::planner::{HelpContext, Plan, PlannerError, PlannerParams, Strategy};
+use crate::planning::DistanceField;
+use crate::runtime::{Executor, Status};
+use crate::stats::Summary;
+use crate::world::PathCache;
+
+const STREAM_START: u64 = 0x0053_5441_5254;
+const STREAM_PLAN: u64 = 0x504c_414e;
+const STREAM_PEOPLE: u64 = 0x5045_4f50_4c45;
+const STREAM_ROBOT: u64 = 0x0052_4f42_4f54;
+
+/// A help location of the trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HelpPlace {
+    /// Name used in the tables (`stor`, or the coordinates).
+    pub name: String,
+    /// Position, map frame.
+    pub point: Point,
+}
+
+/// When the runs start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StartTimes {
+    /// Within one time bin of the model (and planned for it).
+    Bin(usize),
+    /// Within the bins where the model observed anything.
+    Observed,
+}
+
+/// Parameters of the trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialParams {
+    /// Runs per strategy and help location (default: 100).
+    pub runs: usize,
+    /// Seed (default: 1).
+    pub seed: u64,
+    /// Strategies, in report order (default: all seven).
+    pub strategies: Vec<Strategy>,
+    /// Start times (default: observed bins).
+    pub start: StartTimes,
+    /// Days the start times are spread over (default: 5, the paper's five working days).
+    pub days: u32,
+    /// Replay only: the log offset of every run's start, seconds (default: uniform over the
+    /// log's span).
+    pub replay_offset: Option<f64>,
+    /// The simulated robot.
+    pub sim: SimParams,
+}
+
+impl Default for TrialParams {
+    fn default() -> Self {
+        Self {
+            runs: 100,
+            seed: 1,
+            strategies: Strategy::ALL.to_vec(),
+            start: StartTimes::Observed,
+            days: 5,
+            replay_offset: None,
+            sim: SimParams::default(),
+        }
+    }
+}
+
+/// Errors of the trials.
+#[derive(Debug, Error)]
+pub enum TrialError {
+    /// A parameter is invalid.
+    #[error("invalid trial parameter: {0}")]
+    Params(String),
+    /// A help location cannot be used.
+    #[error("{name}: {}", help_reason(.cause))]
+    Help {
+        /// Its name.
+        name: String,
+        /// Its position.
+        point: Point,
+        /// Why.
+        cause: PlannerError,
+    },
+    /// Planning failed in a run.
+    #[error("run {run} from {place}, strategy {strategy}: {cause}")]
+    Plan {
+        /// Help location name.
+        place: String,
+        /// Run index.
+        run: usize,
+        /// Strategy.
+        strategy: Strategy,
+        /// Why.
+        cause: PlannerError,
+    },
+    /// The analysis of a plan failed.
+    #[error("run {run} from {place}, strategy {strategy}: analysing the plan: {message}")]
+    Analysis {
+        /// Help location name.
+        place: String,
+        /// Run index.
+        run: usize,
+        /// Strategy.
+        strategy: Strategy,
+        /// The engine's message.
+        message: String,
+    },
+}
+
+/// The reason a help location cannot be used, without the planner's "help location:" prefix.
+fn help_reason(e: &PlannerError) -> String {
+    match e {
+        PlannerError::Help(p) => p.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunEnd {
+    /// Found a person and returned to the help location (success).
+    Returned,
+    /// Every wait and search failed; `cause` is how the last one ended (`timeout`,
+    /// `arrived`, `navigation`, `no-route`).
+    SearchFailed,
+    /// A person was found, but the return failed.
+    ReturnFailed,
+    /// The tree was still running at the time limit.
+    TimeLimit,
+}
+
+impl RunEnd {
+    /// The report id.
+    pub fn id(self) -> &'static str {
+        match self {
+            RunEnd::Returned => "returned",
+            RunEnd::SearchFailed => "search-failed",
+            RunEnd::ReturnFailed => "return-failed",
+            RunEnd::TimeLimit => "time-limit",
+        }
+    }
+}
+
+/// What the execution of one tree gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    /// Whether the tree returned SUCCESS.
+    pub success: bool,
+    /// How it ended.
+    pub end: RunEnd,
+    /// How the deciding leaf ended (`found`, `timeout`, `arrived`, `navigation`, `no-route`,
+    /// `returned`, `halted`).
+    pub cause: &'static str,
+    /// Seconds from the start until the tree returned (or the time limit); for a success, t_r.
+    pub duration: f64,
+    /// Seconds from the start until the person was found.
+    pub found_after: Option<f64>,
+    /// The leaf that found the person, and its kind.
+    pub found_by: Option<(String, LeafKind)>,
+    /// The found person's id.
+    pub person: Option<u64>,
+    /// Metres driven.
+    pub distance: f64,
+    /// Number of leaves started.
+    pub leaves_started: usize,
+}
+
+/// Executes `plan`'s tree in the simulator from the plan's help location at clock time `t0`:
+/// ticks the tree once per step until it returns or [`SimParams::max_time`] has passed.
+pub fn run_plan<'w>(
+    plan: &Plan,
+    world: &'w SimWorld<'w>,
+    home: Option<&'w DistanceField>,
+    crowd: Crowd<'w>,
+    params: &SimParams,
+    t0: f64,
+    seed: u64,
+) -> RunOutcome {
+    let start = RobotPose {
+        position: plan.help,
+        yaw: 0.0,
+    };
+    let mut sim = Simulator::new(world, home, *params, crowd, t0, start, seed);
+    let mut ex = Executor::new(executable_tree(plan));
+    let max_ticks = (params.max_time / params.dt).ceil() as u64 + 1;
+    let status = ex.run(&mut sim, max_ticks, Simulator::step);
+    if status == Status::Running {
+        ex.halt(&mut sim);
+    }
+    let leaves: Vec<&SearchLeaf> = ex.leaves().collect();
+    let found = leaves.iter().find_map(|l| match l.record().outcome {
+        Some(LeafOutcome::Found(f)) if l.kind() != LeafKind::Return => Some((l, f)),
+        _ => None,
+    });
+    let ret = leaves.last().map(|l| l.record().outcome);
+    let last_child = leaves
+        .iter()
+        .filter(|l| l.kind() != LeafKind::Return && l.record().starts > 0)
+        .max_by(|a, b| {
+            a.record()
+                .started
+                .unwrap_or(f64::NEG_INFINITY)
+                .total_cmp(&b.record().started.unwrap_or(f64::NEG_INFINITY))
+        });
+    let (end, cause) = match status {
+        Status::Success => (RunEnd::Returned, "returned"),
+        Status::Running => (RunEnd::TimeLimit, "halted"),
+        Status::Failure => match ret {
+            Some(Some(o @ LeafOutcome::NavigationFailed(_))) => (RunEnd::ReturnFailed, o.id()),
+            _ => (
+                RunEnd::SearchFailed,
+                last_child
+                    .and_then(|l| l.record().outcome)
+                    .map_or("none", |o| o.id()),
+            ),
+        },
+    };
+    RunOutcome {
+        success: status == Status::Success,
+        end,
+        cause,
+        duration: sim.now() - t0,
+        found_after: found.map(|(_, f)| f.time - t0),
+        found_by: found.map(|(l, _)| (l.name().to_string(), l.kind())),
+        person: found.map(|(_, f)| f.person),
+        distance: sim.odometer(),
+        leaves_started: leaves.iter().filter(|l| l.record().starts > 0).count(),
+    }
+}
+
+/// A plan's prediction under one engine.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Prediction {
+    /// p_s,T(t_max).
+    pub p_success: f64,
+    /// μ_T⁻¹ (the model's expected time to success, return included), seconds.
+    pub mtts: Option<f64>,
+}
+
+/// One run of one strategy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// Help location index.
+    pub place: usize,
+    /// Strategy.
+    pub strategy: Strategy,
+    /// Run index (0-based; the same index is the same start time and people for every
+    /// strategy).
+    pub run: usize,
+    /// Clock time of the start, seconds (since 00:00 of day 0; a replay: log time).
+    pub start: f64,
+    /// The model bin the plan was made for.
+    pub bin: usize,
+    /// The executed tree's Fallback children (`W_P0 S_P0_P1 …`).
+    pub tree: String,
+    /// The strategy's own prediction (its engine: `dtmc`, or `schedule` for `psbt-exact`).
+    pub predicted: Prediction,
+    /// The exact prediction (`schedule`).
+    pub exact: Prediction,
+    /// What happened.
+    pub outcome: RunOutcome,
+}
+
+/// The records of the trials, with the parameters and places they were run with.
+#[derive(Debug, Clone)]
+pub struct Trials {
+    /// The help locations (as used: snapped to free space).
+    pub places: Vec<HelpPlace>,
+    /// The records: place by place, run by run, strategies interleaved.
+    pub records: Vec<RunRecord>,
+    /// Warnings (help locations moved, …).
+    pub warnings: Vec<String>,
+}
+
+/// The inputs of the trials.
+#[derive(Debug, Clone, Copy)]
+pub struct TrialInputs<'a> {
+    /// The simulated world (map, planning space, sight).
+    pub world: &'a SimWorld<'a>,
+    /// The people model the robot plans with.
+    pub model: &'a PeopleModel,
+    /// Planner parameters.
+    pub planner: &'a PlannerParams,
+    /// The people of the simulated world.
+    pub people: &'a People,
+    /// Help locations.
+    pub places: &'a [HelpPlace],
+}
+
+fn check(params: &TrialParams, inputs: &TrialInputs<'_>) -> Result<Vec<usize>, TrialError> {
+    let bad = |m: String| Err(TrialError::Params(m));
+    if params.runs == 0 {
+        return bad("runs = 0 (expected at least 1)".into());
+    }
+    if params.strategies.is_empty() {
+        return bad("no strategy given".into());
+    }
+    if inputs.places.is_empty() {
+        return bad("no help location given".into());
+    }
+    if params.days == 0 {
+        return bad("days = 0 (expected at least 1)".into());
+    }
+    params
+        .sim
+        .validate()
+        .map_err(|m| TrialError::Params(format!("sim: {m}")))?;
+    if let Some(o) = params.replay_offset
+        && !(o.is_finite() && o >= 0.0)
+    {
+        return bad(format!("replay offset = {o} (expected seconds >= 0)"));
+    }
+    let bins = inputs.model.bins().count();
+    Ok(match params.start {
+        StartTimes::Bin(k) if k >= bins => {
+            return bad(format!(
+                "bin {k} is out of range (the model has bins 0 to {})",
+                bins - 1
+            ));
+        }
+        StartTimes::Bin(k) => vec![k],
+        StartTimes::Observed => {
+            let v: Vec<usize> = (0..bins)
+                .filter(|&b| inputs.model.observed_count(b) > 0)
+                .collect();
+            if v.is_empty() {
+                return bad("the model has no observed cell in any time bin".into());
+            }
+            v
+        }
+    })
+}
+
+/// The start time and planning bin of run `run` at place `place`.
+fn start_of(
+    params: &TrialParams,
+    inputs: &TrialInputs<'_>,
+    bins: &[usize],
+    place: usize,
+    run: usize,
+) -> (f64, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
+        params.seed,
+        &[STREAM_START, place as u64, run as u64],
+    ));
+    let tb = inputs.model.bins();
+    if let People::Replay(r) = inputs.people {
+        let offset = params
+            .replay_offset
+            .unwrap_or_else(|| rng.random::<f64>() * r.span());
+        let t0 = r.start() + offset;
+        let bin = match params.start {
+            StartTimes::Bin(k) => k,
+            StartTimes::Observed => tb.bin_of(t0),
+        };
+        return (t0, bin);
+    }
+    let bin = bins[rng.random_range(0..bins.len())];
+    let day = f64::from(rng.random_range(0..params.days));
+    let t0 = day * tb.period() + tb.bin_start(bin) + rng.random::<f64>() * tb.bin_length();
+    (t0, bin)
+}
+
+fn sbt_engine(e: crate::planner::Engine) -> person_search_sbt::Engine {
+    match e {
+        crate::planner::Engine::Dtmc => person_search_sbt::Engine::Dtmc,
+        crate::planner::Engine::Schedule => person_search_sbt::Engine::Schedule,
+    }
+}
+
+/// Runs the trials; `progress(done, total)` is called after each run of all strategies at one
+/// start time (from the worker threads).
+///
+/// # Errors
+/// [`TrialError`] for invalid parameters, an unusable help location, or a plan that fails.
+pub fn run_trials(
+    inputs: &TrialInputs<'_>,
+    params: &TrialParams,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Trials, TrialError> {
+    let bins = check(params, inputs)?;
+    let n_places = inputs.places.len();
+    let jobs: Vec<(usize, usize, f64, usize)> = (0..n_places)
+        .flat_map(|p| (0..params.runs).map(move |i| (p, i)))
+        .map(|(p, i)| {
+            let (t0, bin) = start_of(params, inputs, &bins, p, i);
+            (p, i, t0, bin)
+        })
+        .collect();
+    // One rate field per bin used, one help context per (place, bin).
+    let used: std::collections::BTreeSet<usize> = jobs.iter().map(|j| j.3).collect();
+    let fields: BTreeMap<usize, RateField> = used
+        .iter()
+        .map(|&b| (b, inputs.model.rate_field(b)))
+        .collect();
+    let keys: Vec<(usize, usize)> = (0..n_places)
+        .flat_map(|p| fields.keys().map(move |&b| (p, b)))
+        .collect();
+    let contexts: BTreeMap<(usize, usize), HelpContext<'_>> = keys
+        .par_iter()
+        .map(|&(p, b)| {
+            let place = &inputs.places[p];
+            HelpContext::new(
+                inputs.world.space(),
+                &fields[&b],
+                place.point,
+                inputs.planner,
+            )
+            .map(|ctx| ((p, b), ctx))
+            .map_err(|cause| TrialError::Help {
+                name: place.name.clone(),
+                point: place.point,
+                cause,
+            })
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        // The first error in place order, whatever the threads did.
+        .collect::<Result<_, _>>()?;
+    // The help contexts' warnings (a help location moved into free space, a bin without
+    // admissible cells), once each; the plan of `w` carries exactly those.
+    let mut warnings: Vec<String> = Vec::new();
+    for (&(p, bin), ctx) in &contexts {
+        let plan = ctx.plan(Strategy::W, 0).map_err(|cause| TrialError::Plan {
+            place: inputs.places[p].name.clone(),
+            run: 0,
+            strategy: Strategy::W,
+            cause,
+        })?;
+        for w in plan.warnings {
+            let w = if w.contains(&format!("time bin {bin}")) {
+                format!("{}: {w}", inputs.places[p].name)
+            } else {
+                format!("{} (bin {bin}): {w}", inputs.places[p].name)
+            };
+            let w = w.replace(
+                &format!(" (bin {bin}): the help location"),
+                ": the help location",
+            );
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    }
+    let places = inputs
+        .places
+        .iter()
+        .enumerate()
+        .map(|(p, place)| {
+            let ctx = contexts
+                .range((p, 0)..=(p, usize::MAX))
+                .next()
+                .map(|(_, c)| c)
+                .expect("one context per place and bin");
+            HelpPlace {
+                name: place.name.clone(),
+                point: ctx.help(),
+            }
+        })
+        .collect();
+    let total = jobs.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let per_job: Vec<Result<Vec<RunRecord>, TrialError>> = jobs
+        .par_iter()
+        .map_init(PathCache::default, |cache, &(p, i, t0, bin)| {
+            let ctx = &contexts[&(p, bin)];
+            let out = run_job(inputs, params, ctx, cache, p, i, t0, bin);
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(d, total);
+            out
+        })
+        .collect();
+    let mut records = Vec::with_capacity(total * params.strategies.len());
+    for r in per_job {
+        records.extend(r?);
+    }
+    Ok(Trials {
+        places,
+        records,
+        warnings,
+    })
+}
+
+fn run_job(
+    inputs: &TrialInputs<'_>,
+    params: &TrialParams,
+    ctx: &HelpContext<'_>,
+    cache: &mut PathCache,
+    p: usize,
+    i: usize,
+    t0: f64,
+    bin: usize,
+) -> Result<Vec<RunRecord>, TrialError> {
+    let labels = [p as u64, i as u64];
+    let plan_seed = mix_seed(params.seed, &[STREAM_PLAN, labels[0], labels[1]]);
+    let people_seed = mix_seed(params.seed, &[STREAM_PEOPLE, labels[0], labels[1]]);
+    let t1 = t0 + params.sim.max_time + 1.0;
+    let crowd = Crowd::new(inputs.people, ctx.rates(), t0, t1, people_seed, cache);
+    let place = &inputs.places[p].name;
+    // psbt, psbt-exact and nw share their places, paths and tour (planned once).
+    let plans = ctx
+        .plan_all(&params.strategies, plan_seed)
+        .map_err(|cause| {
+            // Name the strategy that fails.
+            let strategy = params
+                .strategies
+                .iter()
+                .copied()
+                .find(|&s| ctx.plan(s, plan_seed).is_err())
+                .unwrap_or(params.strategies[0]);
+            TrialError::Plan {
+                place: place.clone(),
+                run: i,
+                strategy,
+                cause,
+            }
+        })?;
+    let mut out = Vec::with_capacity(params.strategies.len());
+    for (k, (&strategy, plan)) in params.strategies.iter().zip(&plans).enumerate() {
+        let analysis_error = |e: person_search_sbt::SbtError| TrialError::Analysis {
+            place: place.clone(),
+            run: i,
+            strategy,
+            message: e.to_string(),
+        };
+        let own = plan
+            .analyse(sbt_engine(strategy.engine()))
+            .map_err(analysis_error)?;
+        let exact = if strategy.engine() == crate::planner::Engine::Schedule {
+            own.clone()
+        } else {
+            plan.analyse(person_search_sbt::Engine::Schedule)
+                .map_err(analysis_error)?
+        };
+        let robot_seed = mix_seed(params.seed, &[STREAM_ROBOT, labels[0], labels[1], k as u64]);
+        let outcome = run_plan(
+            plan,
+            inputs.world,
+            Some(ctx.field()),
+            crowd.clone(),
+            &params.sim,
+            t0,
+            robot_seed,
+        );
+        let tree = plan
+            .tree
+            .steps
+            .iter()
+            .map(|&s| step_name(plan, s))
+            .collect::<Vec<_>>()
+            .join(" ");
+        out.push(RunRecord {
+            place: p,
+            strategy,
+            run: i,
+            start: t0,
+            bin,
+            tree,
+            predicted: Prediction {
+                p_success: own.curves.final_success(),
+                mtts: own.mean_time_to_success(),
+            },
+            exact: Prediction {
+                p_success: exact.curves.final_success(),
+                mtts: exact.mean_time_to_success(),
+            },
+            outcome,
+        });
+    }
+    Ok(out)
+}
+
+/// One line of the paper's Table I: a help location and a strategy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TableRow {
+    /// Help location index.
+    pub place: usize,
+    /// Strategy.
+    pub strategy: Strategy,
+    /// Number of runs.
+    pub trials: usize,
+    /// Successful runs.
+    pub successes: usize,
+    /// Success rate P.
+    pub p_success: f64,
+    /// t_r over the successful runs, seconds.
+    pub t_r: Option<Summary>,
+    /// The strategy's predicted μ_r⁻¹ over the runs' plans, seconds (runs whose plan can
+    /// succeed).
+    pub mu_r_inv: Option<Summary>,
+    /// The strategy's predicted p_s,T(t_max) over the runs' plans.
+    pub p_s_tmax: Option<Summary>,
+    /// The exact (`schedule`) p_s,T(t_max) over the runs' plans.
+    pub exact_p_s_tmax: Option<Summary>,
+    /// The exact (`schedule`) mean time to success over the runs' plans, seconds.
+    pub exact_mtts: Option<Summary>,
+    /// Runs by how they ended: returned, search failed, return failed, time limit.
+    pub ends: [usize; 4],
+    /// Successful runs whose person was found while waiting / while searching.
+    pub found_waiting: usize,
+    /// See `found_waiting`.
+    pub found_searching: usize,
+    /// Metres driven per run.
+    pub distance: Option<Summary>,
+}
+
+/// The table: one row per help location and strategy, in place order then strategy order.
+pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
+    let mut rows = Vec::new();
+    for p in 0..trials.places.len() {
+        for &s in strategies {
+            let runs: Vec<&RunRecord> = trials
+                .records
+                .iter()
+                .filter(|r| r.place == p && r.strategy == s)
+                .collect();
+            let ok: Vec<&RunRecord> = runs.iter().copied().filter(|r| r.outcome.success).collect();
+            let of = |v: Vec<f64>| Summary::of(&v);
+            let mut ends = [0; 4];
+            for r in &runs {
+                ends[match r.outcome.end {
+                    RunEnd::Returned => 0,
+                    RunEnd::SearchFailed => 1,
+                    RunEnd::ReturnFailed => 2,
+                    RunEnd::TimeLimit => 3,
+                }] += 1;
+            }
+            let found_kind = |k: LeafKind| {
+                ok.iter()
+                    .filter(|r| r.outcome.found_by.as_ref().is_some_and(|f| f.1 == k))
+                    .count()
+            };
+            rows.push(TableRow {
+                place: p,
+                strategy: s,
+                trials: runs.len(),
+                successes: ok.len(),
+                p_success: if runs.is_empty() {
+                    0.0
+                } else {
+                    ok.len() as f64 / runs.len() as f64
+                },
+                t_r: of(ok.iter().map(|r| r.outcome.duration).collect()),
+                mu_r_inv: of(runs.iter().filter_map(|r| r.predicted.mtts).collect()),
+                p_s_tmax: of(runs.iter().map(|r| r.predicted.p_success).collect()),
+                exact_p_s_tmax: of(runs.iter().map(|r| r.exact.p_success).collect()),
+                exact_mtts: of(runs.iter().filter_map(|r| r.exact.mtts).collect()),
+                ends,
+                found_waiting: found_kind(LeafKind::Wait),
+                found_searching: found_kind(LeafKind::Search),
+                distance: of(runs.iter().map(|r| r.outcome.distance).collect()),
+            });
+        }
+    }
+    rows
+}

@@ -1,0 +1,420 @@
+//! The files of `person-search trials` (SPEC §10): `runs.csv` (one row per run), `table.json`
+//! and `table.md` (the paper's Table I).
+//!
+//! # `runs.csv`
+//! One row per run, place by place, run by run, the strategies interleaved (run i of every
+//! strategy started at the same time in the same world). Columns:
+//!
+//! | column | meaning |
+//! |---|---|
+//! | `place`, `x`, `y` | help location name and position (m, map frame, as used) |
+//! | `strategy` | `psbt`, `psbt-exact`, `gm`, `gc`, `rnd`, `w`, `nw` |
+//! | `run` | run index (0-based) |
+//! | `start_s`, `start` | clock time of the start: seconds since 00:00 of day 0 (a replay: log seconds), and as `d<day> HH:MM:SS` |
+//! | `bin` | model time bin the plan was made for |
+//! | `success` | `1` when the tree returned SUCCESS (found a person and returned), else `0` |
+//! | `t_r` | seconds from the start until back at the help location (successes only) |
+//! | `found_after` | seconds from the start until the person was found (empty when no one was) |
+//! | `found_by`, `found_kind` | the leaf that found the person (`W_P2`, `S_P0_P1`) and its kind (`wait`, `search`) |
+//! | `person` | the simulator's id of the found person |
+//! | `end` | `returned`, `search-failed` (every wait and search failed), `return-failed`, `time-limit` |
+//! | `cause` | how the deciding leaf ended: `returned`, `timeout`, `arrived`, `navigation`, `no-route`, `halted` |
+//! | `duration` | seconds until the tree returned (t_r for a success) |
+//! | `distance_m` | metres driven |
+//! | `leaves` | leaves started |
+//! | `predicted_p_s`, `predicted_mtts` | the strategy's own prediction (its engine): p_s,T(t_max) and μ_r⁻¹ (s) |
+//! | `exact_p_s`, `exact_mtts` | the same from the exact `schedule` engine |
+//! | `tree` | the Fallback children of the executed tree, space-separated (the return `R_P0` follows) |
+//!
+//! Times are rounded to milliseconds, probabilities to 10⁻⁶. Nothing depends on the wall
+//! clock or the number of threads.
+//!
+//! # `table.json`
+//! `{"schema": "person-search/trials/1", "people", "inputs", "runs", "seed", "strategies",
+//! "start_times", "days", "t_max", "simulation", "places": [{name, x, y}], "rows": [...],
+//! "warnings"}`; each row: `place`, `strategy`, `method`, `trials`, `successes`, `p_success`,
+//! `t_r` (summary of the successful runs: `n, mean, std, min, q1, median, q3, max,
+//! whisker_low, whisker_high`, or null), `model {engine, mu_r_inv, p_s_t_max}` (summaries
+//! over the runs' plans; the paper's μ̄_r⁻¹ and p̄_s,T(t_max) are their `mean` ± `std`),
+//! `exact {mu_r_inv, p_s_t_max}` (the same from `schedule`), `ends {returned, search-failed,
+//! return-failed, time-limit}`, `found {waiting, searching}`, `distance_m` (summary).
+//!
+//! # `table.md`
+//! The paper's Table I (place, method, trials, P, t̄_r ± std, μ̄_r⁻¹ ± std,
+//! p̄_s,T(t_max) ± std, plus the exact p̄_s,T(t_max)), then how the runs ended.
+
+use std::fmt::Write as _;
+
+use person_search_core::execution::sim::SimParams;
+use person_search_core::execution::trials::{StartTimes, TableRow, Trials};
+use person_search_core::planner::Strategy;
+use person_search_core::stats::Summary;
+use serde::Serialize;
+
+/// Schema id of `table.json`.
+pub const TABLE_SCHEMA: &str = "person-search/trials/1";
+
+/// What the trials were run with (for the headers of the files).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialsMeta {
+    /// Where the people came from: `truth`, `model`, `replay`, `calibration`.
+    pub people: String,
+    /// Input files by role (`map`, `model`, `truth`, `replay`).
+    pub inputs: Vec<(String, String)>,
+    /// Runs per strategy and place.
+    pub runs: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Strategies.
+    pub strategies: Vec<Strategy>,
+    /// Start times, as text (e.g. `bin 12 (12:00-13:00)`, `observed bins 8-17`).
+    pub start_times: String,
+    /// Days the start times are spread over.
+    pub days: u32,
+    /// The planner's t_max, seconds.
+    pub t_max: f64,
+    /// Period of the model's time bins, seconds (for clock times).
+    pub period: f64,
+    /// The simulated robot.
+    pub simulation: SimParams,
+}
+
+/// The table name of a strategy (`PSBT`, `PSBT-exact`, `GM`, …).
+pub fn method_name(s: Strategy) -> &'static str {
+    match s {
+        Strategy::Psbt => "PSBT",
+        Strategy::PsbtExact => "PSBT-exact",
+        Strategy::Gm => "GM",
+        Strategy::Gc => "GC",
+        Strategy::Rnd => "RND",
+        Strategy::W => "W",
+        Strategy::Nw => "NW",
+    }
+}
+
+/// A start-times description for [`TrialsMeta::start_times`].
+pub fn start_times_text(start: StartTimes, bin_length: f64, observed: &[usize]) -> String {
+    match start {
+        StartTimes::Bin(k) => format!(
+            "bin {k} ({}-{})",
+            clock(k as f64 * bin_length),
+            clock((k + 1) as f64 * bin_length)
+        ),
+        StartTimes::Observed => {
+            let list: Vec<String> = observed.iter().map(ToString::to_string).collect();
+            format!("observed bins {}", list.join(","))
+        }
+    }
+}
+
+fn clock(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    format!("{:02}:{:02}", s / 3600, (s % 3600) / 60)
+}
+
+fn clock_of(t: f64, period: f64) -> String {
+    let day = (t / period).floor();
+    let s = t - day * period;
+    let whole = s.floor() as u64;
+    format!(
+        "d{} {:02}:{:02}:{:02}",
+        day as i64,
+        whole / 3600,
+        (whole % 3600) / 60,
+        whole % 60
+    )
+}
+
+fn ms(v: f64) -> String {
+    let r = (v * 1000.0).round() / 1000.0;
+    if r == 0.0 { "0".into() } else { r.to_string() }
+}
+
+fn prob(v: f64) -> String {
+    let r = (v * 1e6).round() / 1e6;
+    if r == 0.0 { "0".into() } else { r.to_string() }
+}
+
+fn opt(v: Option<f64>, f: fn(f64) -> String) -> String {
+    v.map_or_else(String::new, f)
+}
+
+/// The text of `runs.csv`.
+pub fn runs_csv(trials: &Trials, meta: &TrialsMeta) -> String {
+    let mut s = String::from(
+        "place,x,y,strategy,run,start_s,start,bin,success,t_r,found_after,found_by,found_kind,\
+         person,end,cause,duration,distance_m,leaves,predicted_p_s,predicted_mtts,exact_p_s,\
+         exact_mtts,tree\n",
+    );
+    for r in &trials.records {
+        let place = &trials.places[r.place];
+        let o = &r.outcome;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            place.name,
+            ms(place.point.x),
+            ms(place.point.y),
+            r.strategy.id(),
+            r.run,
+            ms(r.start),
+            clock_of(r.start, meta.period),
+            r.bin,
+            u8::from(o.success),
+            if o.success {
+                ms(o.duration)
+            } else {
+                String::new()
+            },
+            opt(o.found_after, ms),
+            o.found_by.as_ref().map_or("", |f| f.0.as_str()),
+            o.found_by.as_ref().map_or("", |f| f.1.id()),
+            o.person.map_or_else(String::new, |p| p.to_string()),
+            o.end.id(),
+            o.cause,
+            ms(o.duration),
+            ms(o.distance),
+            o.leaves_started,
+            prob(r.predicted.p_success),
+            opt(r.predicted.mtts, ms),
+            prob(r.exact.p_success),
+            opt(r.exact.mtts, ms),
+            r.tree,
+        );
+    }
+    s
+}
+
+#[derive(Serialize)]
+struct PlaceJson<'a> {
+    name: &'a str,
+    x: f64,
+    y: f64,
+}
+
+#[derive(Serialize)]
+struct ModelJson {
+    engine: &'static str,
+    mu_r_inv: Option<Summary>,
+    p_s_t_max: Option<Summary>,
+}
+
+#[derive(Serialize)]
+struct ExactJson {
+    mu_r_inv: Option<Summary>,
+    p_s_t_max: Option<Summary>,
+}
+
+#[derive(Serialize)]
+struct EndsJson {
+    returned: usize,
+    #[serde(rename = "search-failed")]
+    search_failed: usize,
+    #[serde(rename = "return-failed")]
+    return_failed: usize,
+    #[serde(rename = "time-limit")]
+    time_limit: usize,
+}
+
+#[derive(Serialize)]
+struct FoundJson {
+    waiting: usize,
+    searching: usize,
+}
+
+#[derive(Serialize)]
+struct RowJson<'a> {
+    place: &'a str,
+    strategy: &'static str,
+    method: &'static str,
+    trials: usize,
+    successes: usize,
+    p_success: f64,
+    t_r: Option<Summary>,
+    model: ModelJson,
+    exact: ExactJson,
+    ends: EndsJson,
+    found: FoundJson,
+    distance_m: Option<Summary>,
+}
+
+#[derive(Serialize)]
+struct TableJson<'a> {
+    schema: &'static str,
+    people: &'a str,
+    inputs: serde_json::Map<String, serde_json::Value>,
+    runs: usize,
+    seed: u64,
+    strategies: Vec<&'static str>,
+    start_times: &'a str,
+    days: u32,
+    t_max: f64,
+    simulation: &'a SimParams,
+    places: Vec<PlaceJson<'a>>,
+    rows: Vec<RowJson<'a>>,
+    warnings: &'a [String],
+}
+
+/// The text of `table.json`.
+///
+/// # Errors
+/// If a value cannot be encoded (a non-finite number).
+pub fn table_json(
+    trials: &Trials,
+    rows: &[TableRow],
+    meta: &TrialsMeta,
+) -> Result<String, serde_json::Error> {
+    let doc = TableJson {
+        schema: TABLE_SCHEMA,
+        people: &meta.people,
+        inputs: meta
+            .inputs
+            .iter()
+            .map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone())))
+            .collect(),
+        runs: meta.runs,
+        seed: meta.seed,
+        strategies: meta.strategies.iter().map(|s| s.id()).collect(),
+        start_times: &meta.start_times,
+        days: meta.days,
+        t_max: meta.t_max,
+        simulation: &meta.simulation,
+        places: trials
+            .places
+            .iter()
+            .map(|p| PlaceJson {
+                name: &p.name,
+                x: p.point.x,
+                y: p.point.y,
+            })
+            .collect(),
+        rows: rows
+            .iter()
+            .map(|r| RowJson {
+                place: &trials.places[r.place].name,
+                strategy: r.strategy.id(),
+                method: method_name(r.strategy),
+                trials: r.trials,
+                successes: r.successes,
+                p_success: r.p_success,
+                t_r: r.t_r,
+                model: ModelJson {
+                    engine: match r.strategy.engine() {
+                        person_search_core::planner::Engine::Dtmc => "dtmc",
+                        person_search_core::planner::Engine::Schedule => "schedule",
+                    },
+                    mu_r_inv: r.mu_r_inv,
+                    p_s_t_max: r.p_s_tmax,
+                },
+                exact: ExactJson {
+                    mu_r_inv: r.exact_mtts,
+                    p_s_t_max: r.exact_p_s_tmax,
+                },
+                ends: EndsJson {
+                    returned: r.ends[0],
+                    search_failed: r.ends[1],
+                    return_failed: r.ends[2],
+                    time_limit: r.ends[3],
+                },
+                found: FoundJson {
+                    waiting: r.found_waiting,
+                    searching: r.found_searching,
+                },
+                distance_m: r.distance,
+            })
+            .collect(),
+        warnings: &trials.warnings,
+    };
+    let mut s = serde_json::to_string_pretty(&doc)?;
+    s.push('\n');
+    Ok(s)
+}
+
+fn mean_std(s: Option<&Summary>, decimals: usize) -> String {
+    s.map_or_else(
+        || "–".to_string(),
+        |s| format!("{:.d$} ± {:.d$}", s.mean, s.std, d = decimals),
+    )
+}
+
+/// The text of `table.md`.
+pub fn table_md(trials: &Trials, rows: &[TableRow], meta: &TrialsMeta) -> String {
+    let mut s = String::from("# Simulated field trials (the paper's Table I)\n\n");
+    let inputs: Vec<String> = meta
+        .inputs
+        .iter()
+        .map(|(k, v)| format!("{k} `{v}`"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "People: **{}**; {} runs per method and place, seed {}, start times: {} over {} day(s); \
+         robot {} m/s, l_fail {} m, r = {} m, found after {} s in view (field of view {}°, \
+         sight {}), time step {} s, runs stopped after {} s.\n\nInputs: {}.\n",
+        meta.people,
+        meta.runs,
+        meta.seed,
+        meta.start_times,
+        meta.days,
+        meta.simulation.speed,
+        meta.simulation.l_fail,
+        meta.simulation.detection_radius,
+        meta.simulation.confirm_time,
+        meta.simulation.fov_deg,
+        meta.simulation.sight.id(),
+        meta.simulation.dt,
+        meta.simulation.max_time,
+        inputs.join(", ")
+    );
+    let t_max = meta.t_max;
+    let _ = writeln!(
+        s,
+        "| Place | Method | Trials | P | t̄_r [s] | μ̄_r⁻¹ [s] | p̄_s,T({t_max} s) | exact p̄_s,T({t_max} s) |"
+    );
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.1} % | {} | {} | {} | {} |",
+            trials.places[r.place].name,
+            method_name(r.strategy),
+            r.trials,
+            100.0 * r.p_success,
+            mean_std(r.t_r.as_ref(), 1),
+            mean_std(r.mu_r_inv.as_ref(), 1),
+            mean_std(r.p_s_tmax.as_ref(), 2),
+            mean_std(r.exact_p_s_tmax.as_ref(), 2),
+        );
+    }
+    s.push_str(
+        "\nt̄_r: mean ± std over the successful runs (found a person and back at the help \
+         location). μ̄_r⁻¹ and p̄_s,T: the model's estimates (the strategy's engine; `dtmc` as in \
+         the paper, `schedule` for PSBT-exact) averaged over the runs' plans; exact: the \
+         `schedule` engine.\n\n## How the runs ended\n\n",
+    );
+    s.push_str(
+        "| Place | Method | returned | search failed | return failed | time limit | found waiting | found searching | distance [m] |\n",
+    );
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            trials.places[r.place].name,
+            method_name(r.strategy),
+            r.ends[0],
+            r.ends[1],
+            r.ends[2],
+            r.ends[3],
+            r.found_waiting,
+            r.found_searching,
+            mean_std(r.distance.as_ref(), 1),
+        );
+    }
+    if !trials.warnings.is_empty() {
+        s.push_str("\n## Warnings\n\n");
+        for w in &trials.warnings {
+            let _ = writeln!(s, "- {w}");
+        }
+    }
+    s
+}
