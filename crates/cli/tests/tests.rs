@@ -2,6 +2,7 @@
 
 mod analyze;
 mod btcpp;
+mod demo;
 mod evaluate;
 mod map;
 mod model_commands;

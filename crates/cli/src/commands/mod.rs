@@ -1,6 +1,7 @@
 //! One module per subcommand: load inputs (io), run the library (core), write outputs.
 
 pub mod analyze;
+pub mod demo;
 pub mod evaluate;
 pub mod import;
 pub mod learn;
@@ -17,6 +18,7 @@ use crate::args::{Cli, Command, MapCommand};
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Demo(a) => demo::run(&a),
         Command::Map(MapCommand::Info(a)) => map::info(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::Learn(a) => learn::run(&a),

@@ -3,6 +3,7 @@
 //! come from the demo truth, a model's rates, a replayed track log, or the model's own
 //! assumptions (calibration).
 
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -77,6 +78,10 @@ pub struct TrialsArgs {
     /// Days the start times are spread over (the paper ran trials on five working days).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=366))]
     pub days: u32,
+    /// Only start runs within these hours of the day, `HH:MM-HH:MM` (e.g. `08:00-18:00`);
+    /// default: the whole start bin(s).
+    #[arg(long)]
+    pub hours: Option<String>,
     /// Replay: start every run this many seconds into the log (default: a random time).
     #[arg(long)]
     pub replay_offset: Option<f64>,
@@ -234,6 +239,45 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
 
 /// Runs `trials`.
 pub fn run(a: &TrialsArgs) -> Result<()> {
+    let done = execute(a)?;
+    create_dir(&a.out)?;
+    for (name, text) in &done.files {
+        write_atomic(&a.out.join(name), text.as_bytes())?;
+    }
+    print_summary(&done.trials, &done.rows, done.elapsed, &a.out);
+    Ok(())
+}
+
+/// Parses `--hours HH:MM-HH:MM` into seconds of the day.
+fn parse_hours(text: &str) -> Result<(f64, f64)> {
+    let parse = |t: &str| crate::commands::learn::parse_time_of_day(t.trim());
+    let Some((a, b)) = text.split_once('-') else {
+        bail!("--hours {text:?}: expected HH:MM-HH:MM (e.g. 08:00-18:00)");
+    };
+    let (a, b) = (
+        parse(a).with_context(|| format!("--hours {text:?}"))?,
+        parse(b).with_context(|| format!("--hours {text:?}"))?,
+    );
+    if a >= b {
+        bail!("--hours {text:?}: the window must end after it starts");
+    }
+    Ok((a, b))
+}
+
+/// What a trials run produced, before anything is written.
+pub struct TrialsDone {
+    /// The output files as (name, contents).
+    pub files: Vec<(&'static str, String)>,
+    /// The runs.
+    pub trials: Trials,
+    /// The table rows (one per place and strategy).
+    pub rows: Vec<person_search_core::execution::trials::TableRow>,
+    /// Wall-clock seconds.
+    pub elapsed: f64,
+}
+
+/// Runs the trials of `a` and renders their files (writes nothing).
+pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let config = load_config(a.config.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.runs == 0 {
@@ -293,6 +337,7 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
     };
     let sim_world = SimWorld::new(&world.map.grid, &world.space, sight);
     let (people, mut warnings) = load_people(a, &world, &sim_world)?;
+    let window = a.hours.as_deref().map(parse_hours).transpose()?;
     let params = TrialParams {
         runs: a.runs,
         seed: a.seed,
@@ -300,6 +345,7 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         start,
         days: a.days,
         replay_offset: a.replay_offset,
+        window,
         sim,
     };
     let inputs = TrialInputs {
@@ -359,11 +405,21 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         runs: a.runs,
         seed: a.seed,
         strategies: strategies.clone(),
-        start_times: match (&people, start) {
-            (People::Replay(_), StartTimes::Observed) => {
-                "log times (planned for their own bins)".to_string()
+        start_times: if let (People::Replay(_), StartTimes::Observed) = (&people, start) {
+            "log times (planned for their own bins)".to_string()
+        } else {
+            let mut t = start_times_text(start, world.model.bins().bin_length(), &observed);
+            if let Some((a, b)) = window {
+                let hm = |s: f64| {
+                    format!(
+                        "{:02}:{:02}",
+                        (s / 3600.0) as u32,
+                        ((s % 3600.0) / 60.0) as u32
+                    )
+                };
+                let _ = write!(t, ", only between {} and {}", hm(a), hm(b));
             }
-            _ => start_times_text(start, world.model.bins().bin_length(), &observed),
+            t
         },
         days: a.days,
         t_max: actions.t_max,
@@ -371,12 +427,12 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         simulation: sim,
     };
     let files = render(&trials, &rows, &meta)?;
-    create_dir(&a.out)?;
-    for (name, text) in &files {
-        write_atomic(&a.out.join(name), text.as_bytes())?;
-    }
-    print_summary(&trials, &rows, elapsed, &a.out);
-    Ok(())
+    Ok(TrialsDone {
+        files,
+        trials,
+        rows,
+        elapsed,
+    })
 }
 
 /// The files of the trials as (name, contents), rendered before anything is written.

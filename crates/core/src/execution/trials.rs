@@ -90,6 +90,10 @@ pub struct TrialParams {
     /// Replay only: the log offset of every run's start, seconds (default: uniform over the
     /// log's span).
     pub replay_offset: Option<f64>,
+    /// Only start within this window of the period, `[from, until)` in seconds (e.g. working
+    /// hours 08:00–18:00 = (28 800, 64 800)); it is intersected with the start bins (default:
+    /// none).
+    pub window: Option<(f64, f64)>,
     /// The simulated robot.
     pub sim: SimParams,
 }
@@ -103,6 +107,7 @@ impl Default for TrialParams {
             start: StartTimes::Observed,
             days: 5,
             replay_offset: None,
+            window: None,
             sim: SimParams::default(),
         }
     }
@@ -354,8 +359,17 @@ fn check(params: &TrialParams, inputs: &TrialInputs<'_>) -> Result<Vec<usize>, T
     {
         return bad(format!("replay offset = {o} (expected seconds >= 0)"));
     }
-    let bins = inputs.model.bins().count();
-    Ok(match params.start {
+    let tb = inputs.model.bins();
+    if let Some((a, b)) = params.window
+        && !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= tb.period())
+    {
+        return bad(format!(
+            "start window [{a}, {b}) s is invalid (expected 0 <= from < until <= the period {} s)",
+            tb.period()
+        ));
+    }
+    let bins = tb.count();
+    let chosen = match params.start {
         StartTimes::Bin(k) if k >= bins => {
             return bad(format!(
                 "bin {k} is out of range (the model has bins 0 to {})",
@@ -372,7 +386,33 @@ fn check(params: &TrialParams, inputs: &TrialInputs<'_>) -> Result<Vec<usize>, T
             }
             v
         }
-    })
+    };
+    // Keep the bins that overlap the window.
+    let kept: Vec<usize> = chosen
+        .into_iter()
+        .filter(|&k| window_of(tb, k, params.window).is_some())
+        .collect();
+    if kept.is_empty() {
+        return bad(format!(
+            "the start window {:?} overlaps none of the start bins",
+            params.window
+        ));
+    }
+    Ok(kept)
+}
+
+/// The part of bin `k` inside the window, `(from, until)` in seconds of the period.
+fn window_of(
+    tb: &crate::model::TimeBins,
+    k: usize,
+    window: Option<(f64, f64)>,
+) -> Option<(f64, f64)> {
+    let (mut a, mut b) = (tb.bin_start(k), tb.bin_end(k));
+    if let Some((wa, wb)) = window {
+        a = a.max(wa);
+        b = b.min(wb);
+    }
+    (b > a).then_some((a, b))
 }
 
 /// The start time and planning bin of run `run` at place `place`.
@@ -401,7 +441,9 @@ fn start_of(
     }
     let bin = bins[rng.random_range(0..bins.len())];
     let day = f64::from(rng.random_range(0..params.days));
-    let t0 = day * tb.period() + tb.bin_start(bin) + rng.random::<f64>() * tb.bin_length();
+    // `check` kept only bins that overlap the window.
+    let (a, b) = window_of(tb, bin, params.window).unwrap_or((tb.bin_start(bin), tb.bin_end(bin)));
+    let t0 = day * tb.period() + a + rng.random::<f64>() * (b - a);
     (t0, bin)
 }
 

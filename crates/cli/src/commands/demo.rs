@@ -1,0 +1,752 @@
+//! `person-search demo`: the whole pipeline on the built-in demo world, in one folder with an
+//! `index.html` (SPEC §0, §11).
+//!
+//! 1. `world/`: the demo world (map, truth, two days of patrol logs, named places);
+//! 2. `model/`: two models learned from the logs: `model.json` with the default hourly bins
+//!    (shown as heat maps), and `model_day.json` with one bin for the whole day, which the plans,
+//!    the evaluation and the trials use (two days of patrols observe each cell only minutes per
+//!    hour, so hourly rates are dominated by the Gamma(1, 1) prior; the paper's experiments
+//!    used one constant model too);
+//! 3. `plans/<place>/<strategy>/`: tree.xml, plan.json, plan.svg from `stor` and `cafe`;
+//! 4. `evaluation/`: the model-based comparison (Fig. 5 and 6);
+//! 5. `trials/`: simulated field trials from `stor` and `cafe` (Table I, Fig. 8 and 9);
+//! 6. `index.html` and `demo.json` (the numbers shown on the page).
+
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use person_search_core::evaluate::{EvalParams, PoseResult, evaluate, summarize};
+use person_search_core::model::{ModelParams, PeopleModel};
+use person_search_core::planner::{HelpContext, Plan, Strategy};
+use person_search_core::planning::PlanningSpace;
+use person_search_core::world::{DemoParams, RateParams, generate_demo};
+use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::config::Config;
+use person_search_io::map::load_map;
+use person_search_io::model_file::{ModelMeta, write_model};
+use person_search_io::plan_file::InputsJson;
+use person_search_io::world::write_demo;
+use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
+use person_search_report::html::{Page, figure, para, pre, table};
+use person_search_report::plan_svg::strategy_colour;
+use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
+use serde::Serialize;
+
+use crate::commands::evaluate::render as render_evaluation;
+use crate::commands::plan::{PlanFiles, World};
+use crate::output::json_text;
+
+/// `person-search demo`
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Output folder.
+    #[arg(long, default_value = "person-search-demo")]
+    pub out: PathBuf,
+    /// A smaller run (one patrol day, 60 start poses, 20 trial runs per strategy), for a
+    /// first look in well under 30 s.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed of the world, the plans, the evaluation and the trials.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The help locations the demo plans, evaluates and tries from.
+const HELP: [&str; 2] = ["stor", "cafe"];
+
+/// The sizes of a run.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Sizes {
+    days: usize,
+    rate_days: usize,
+    starts: usize,
+    runs: usize,
+}
+
+/// One plan as shown on the page.
+#[derive(Debug, Clone, Serialize)]
+struct PlanRow {
+    place: String,
+    strategy: String,
+    steps: Vec<String>,
+    p_success_t_max: f64,
+    mean_time_to_success: Option<f64>,
+    exact_p_success_t_max: f64,
+    candidates: usize,
+    plan_ms: f64,
+    dir: String,
+}
+
+/// `demo.json`: what the page shows, for checks and scripts.
+#[derive(Debug, Clone, Serialize)]
+struct DemoJson {
+    schema: &'static str,
+    seed: u64,
+    quick: bool,
+    sizes: Sizes,
+    seconds: Vec<(String, f64)>,
+    world: WorldFacts,
+    plans: Vec<PlanRow>,
+    evaluation_medians_140s: Vec<(String, f64)>,
+    trials: Vec<TrialRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct WorldFacts {
+    poses: usize,
+    track_rows: usize,
+    track_ids: u64,
+    people: usize,
+    people_seen: usize,
+    observed_cells_day_model: usize,
+}
+
+struct Stage {
+    bar: ProgressBar,
+    t0: Instant,
+    times: Vec<(String, f64)>,
+    current: Option<(String, Instant)>,
+}
+
+impl Stage {
+    fn new(total: u64) -> Self {
+        let bar = if std::io::stderr().is_terminal() {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template("demo {msg:40} [{bar:30}] {pos}/{len} ({elapsed})")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            b
+        } else {
+            ProgressBar::hidden()
+        };
+        Self {
+            bar,
+            t0: Instant::now(),
+            times: Vec::new(),
+            current: None,
+        }
+    }
+
+    fn start(&mut self, what: &str) {
+        self.finish_current();
+        self.bar.set_message(what.to_string());
+        self.current = Some((what.to_string(), Instant::now()));
+    }
+
+    fn finish_current(&mut self) {
+        if let Some((what, t)) = self.current.take() {
+            self.times.push((what, t.elapsed().as_secs_f64()));
+            self.bar.inc(1);
+        }
+    }
+
+    fn done(mut self) -> (Vec<(String, f64)>, f64) {
+        self.finish_current();
+        self.bar.finish_and_clear();
+        (self.times, self.t0.elapsed().as_secs_f64())
+    }
+}
+
+/// Runs `demo`.
+pub fn run(a: &DemoArgs) -> Result<()> {
+    let sizes = if a.quick {
+        Sizes {
+            days: 1,
+            rate_days: 2,
+            starts: 60,
+            runs: 20,
+        }
+    } else {
+        Sizes {
+            days: 2,
+            rate_days: 10,
+            starts: 500,
+            runs: 100,
+        }
+    };
+    let mut stage = Stage::new(6);
+    let out = &a.out;
+    create_dir(out)?;
+
+    // 1. The world and its logs.
+    stage.start("generating the world and patrolling");
+    let demo = generate_demo(
+        &DemoParams {
+            seed: a.seed,
+            days: sizes.days,
+            rates: Some(RateParams {
+                days: sizes.rate_days,
+                ..RateParams::default()
+            }),
+            ..DemoParams::default()
+        },
+        |_| {},
+    )?;
+    let world_dir = out.join("world");
+    let files = write_demo(&world_dir, &demo)?;
+
+    // 2. Models.
+    stage.start("learning the people models");
+    let config = Config::default();
+    let map = load_map(&files.map)?;
+    let poses: Vec<_> = demo.poses().copied().collect();
+    let tracks: Vec<_> = demo.tracks().copied().collect();
+    let model_dir = out.join("model");
+    create_dir(&model_dir)?;
+    let learn = |params: &ModelParams, file: &Path| -> Result<PeopleModel> {
+        let (model, _) = demo.learn_model(params, &config.learn)?;
+        write_model(
+            file,
+            &model,
+            &ModelMeta {
+                source: "demo: the patrol logs of world/".into(),
+                learning: Some(config.learn),
+            },
+        )?;
+        Ok(model)
+    };
+    let hourly = learn(&ModelParams::default(), &model_dir.join("model.json"))?;
+    let day_params = ModelParams {
+        bin_length: 86_400.0,
+        ..ModelParams::default()
+    };
+    let day = learn(&day_params, &model_dir.join("model_day.json"))?;
+    let space = PlanningSpace::new(&map.grid, config.map.robot_radius)?;
+    let rates = day.rate_field(0);
+    let world = World {
+        map,
+        space,
+        model: day,
+        bin: 0,
+        rates,
+    };
+    let heat_day = rate_heatmap(
+        Some(&world.map.grid),
+        &world.model,
+        0,
+        &HeatmapOptions {
+            title: "learned people rate, whole-day model (model_day.json)".into(),
+            ..HeatmapOptions::default()
+        },
+    );
+    write_atomic(&model_dir.join("heat_day.svg"), heat_day.as_bytes())?;
+    let mut heat_hours = Vec::new();
+    for (hour, label) in [(9usize, "09:00"), (12, "12:00"), (16, "16:00")] {
+        let svg = rate_heatmap(
+            Some(&world.map.grid),
+            &hourly,
+            hour,
+            &HeatmapOptions {
+                title: format!(
+                    "learned people rate, {label}–{:02}:00 (model.json)",
+                    hour + 1
+                ),
+                max_px: 560.0,
+                ..HeatmapOptions::default()
+            },
+        );
+        write_atomic(
+            &model_dir.join(format!("heat_{hour:02}.svg")),
+            svg.as_bytes(),
+        )?;
+        heat_hours.push((label, svg));
+    }
+
+    // 3. Plans from the two help locations.
+    stage.start("planning from stor and cafe");
+    let mut plan_rows = Vec::new();
+    let mut plan_sections = Vec::new();
+    for name in HELP {
+        let place = demo
+            .world
+            .place(name)
+            .with_context(|| format!("the demo world has no place {name:?}"))?;
+        let help = person_search_core::grid::Point::new(place.x, place.y);
+        let ctx = HelpContext::new(&world.space, &world.rates, help, &config.planner)?;
+        let plans = ctx.plan_all(&Strategy::ALL, a.seed)?;
+        let mut curves = Vec::new();
+        for plan in &plans {
+            let dir = out.join("plans").join(name).join(plan.strategy.id());
+            let inputs = InputsJson {
+                map: "world/map.yaml".into(),
+                model: "model/model_day.json".into(),
+                config: None,
+                seed: a.seed,
+                robot_radius: config.map.robot_radius,
+            };
+            let files = PlanFiles::render(plan, &world, &config, inputs)?;
+            create_dir(&dir)?;
+            files.write(&dir)?;
+            plan_rows.push(plan_row(name, plan, &files, &dir, out));
+            if matches!(plan.strategy, Strategy::Psbt) {
+                let pred = plan.analyse(person_search_sbt::Engine::Dtmc)?;
+                let exact = plan.analyse(person_search_sbt::Engine::Schedule)?;
+                curves.push((pred, exact));
+                plan_sections.push((name, files.svg.clone(), tree_text(plan), files.xml.clone()));
+            }
+        }
+        if let Some((pred, exact)) = curves.pop() {
+            let last = plan_sections.last_mut().expect("pushed with the curve");
+            last.1 = format!(
+                "{}{}",
+                figure(&last.1, ""),
+                figure(
+                    &line_plot(
+                        &[
+                            LineSeries {
+                                label: "psbt, dtmc prediction".into(),
+                                colour: strategy_colour("psbt").into(),
+                                dashed: false,
+                                x: pred.curves.times(),
+                                y: pred.curves.p_success().to_vec(),
+                            },
+                            LineSeries {
+                                label: "same tree, exact (schedule)".into(),
+                                colour: strategy_colour("psbt").into(),
+                                dashed: true,
+                                x: exact.curves.times(),
+                                y: exact.curves.p_success().to_vec(),
+                            },
+                        ],
+                        &BoxPlotOptions {
+                            title: format!("p_s,T(t) of the PSBT from {name}"),
+                            x_label: "t (s)".into(),
+                            y_label: "p_s,T(t)".into(),
+                            y_range: Some((0.0, 1.0)),
+                            width: 640.0,
+                            height: 320.0,
+                            ..BoxPlotOptions::default()
+                        },
+                    ),
+                    "",
+                )
+            );
+        }
+    }
+
+    // 4. Evaluation.
+    stage.start("evaluating the strategies");
+    let eval = EvalParams {
+        starts: sizes.starts,
+        seed: a.seed,
+        ..EvalParams::default()
+    };
+    let results: Vec<PoseResult> =
+        evaluate(&world.space, &world.rates, &config.planner, &eval, &|_| {})?;
+    let summary = summarize(&results, &eval);
+    let eval_dir = out.join("evaluation");
+    create_dir(&eval_dir)?;
+    let eval_files = render_evaluation(&results, &summary, &eval, &config, 0)?;
+    for (n, text) in &eval_files {
+        write_atomic(&eval_dir.join(n), text.as_bytes())?;
+    }
+
+    // 5. Trials.
+    stage.start("running the simulated field trials");
+    let (trials_html, trial_rows) = trials_section(out, sizes, a.seed)?;
+
+    // 6. The page.
+    stage.start("writing the report");
+    let (times, total) = stage.done();
+    let k140 = summary.times.iter().position(|&t| t == 140.0).unwrap_or(0);
+    let medians: Vec<(String, f64)> = summary
+        .strategies
+        .iter()
+        .map(|s| {
+            (
+                s.strategy.id().to_string(),
+                s.p_success.get(k140).map_or(f64::NAN, |b| b.median),
+            )
+        })
+        .collect();
+    let facts = WorldFacts {
+        poses: poses.len(),
+        track_rows: tracks.len(),
+        track_ids: demo.days.iter().map(|d| d.tracks_started).sum(),
+        people: demo.days.iter().map(|d| d.people).sum(),
+        people_seen: demo.days.iter().map(|d| d.people_seen).sum(),
+        observed_cells_day_model: world.model.observed_count(0),
+    };
+    let report = DemoJson {
+        schema: "person-search/demo/1",
+        seed: a.seed,
+        quick: a.quick,
+        sizes,
+        seconds: times.clone(),
+        world: facts.clone(),
+        plans: plan_rows.clone(),
+        evaluation_medians_140s: medians,
+        trials: trial_rows,
+    };
+    write_atomic(&out.join("demo.json"), json_text(&report)?.as_bytes())?;
+    let page = page(
+        &report,
+        &heat_day,
+        &heat_hours,
+        &plan_sections,
+        &eval_files,
+        &trials_html,
+        total,
+    );
+    let index = out.join("index.html");
+    write_atomic(&index, page.as_bytes())?;
+    println!(
+        "person-search demo{}: {} patrol day(s), {} start poses, {} trial runs per strategy and place, {total:.1} s",
+        if a.quick { " --quick" } else { "" },
+        sizes.days,
+        sizes.starts,
+        sizes.runs
+    );
+    for r in plan_rows.iter().filter(|r| r.strategy == "psbt") {
+        println!(
+            "  plan from {:<5} p_s,T(200 s) = {:.3} (dtmc), exact {:.3}: {}",
+            r.place,
+            r.p_success_t_max,
+            r.exact_p_success_t_max,
+            r.steps.join(", ")
+        );
+    }
+    if let Some(c) = summary.psbt_vs_best_other.last() {
+        println!(
+            "  evaluation: PSBT − {} at 140 s = {:+.3} on average over {} poses",
+            c.best_other.id(),
+            c.mean_difference,
+            summary.poses
+        );
+    }
+    println!("open {}", index.display());
+    Ok(())
+}
+
+fn plan_row(name: &str, plan: &Plan, files: &PlanFiles, dir: &Path, out: &Path) -> PlanRow {
+    PlanRow {
+        place: name.to_string(),
+        strategy: plan.strategy.id().to_string(),
+        steps: plan
+            .tree
+            .steps
+            .iter()
+            .map(|&s| person_search_io::bt_xml::step_name(plan, s))
+            .collect(),
+        p_success_t_max: files.headline.0,
+        mean_time_to_success: files.headline.1,
+        exact_p_success_t_max: files.headline.2,
+        candidates: plan.candidates,
+        plan_ms: plan.timings.total,
+        dir: dir.strip_prefix(out).unwrap_or(dir).display().to_string(),
+    }
+}
+
+/// The tree as indented text with each leaf's parameters.
+fn tree_text(plan: &Plan) -> String {
+    use person_search_core::planner::Step;
+    let p = plan.actions.params();
+    let mut s = String::from("Sequence\n  Fallback\n");
+    for &step in &plan.tree.steps {
+        let name = person_search_io::bt_xml::step_name(plan, step);
+        let spec = plan.actions.child_spec(step);
+        let line = match step {
+            Step::Wait { place } => {
+                let w = &plan.actions.waits[place];
+                format!(
+                    "    {name}: wait at {} for up to {:.1} s (μ_w = {:.4}/s, p_s = {:.3})",
+                    plan.actions.places[place].id, w.timeout, w.mu_w, spec.tuple.p_success
+                )
+            }
+            Step::Search { from, to } => {
+                let a = plan.actions.search(from, to);
+                format!(
+                    "    {name}: search {} → {} along {:.1} m (p_s = {:.3}, return {:.1} m)",
+                    plan.actions.places[from].id,
+                    plan.actions.places[to].id,
+                    a.length,
+                    spec.tuple.p_success,
+                    a.return_distance
+                )
+            }
+        };
+        s.push_str(&line);
+        s.push('\n');
+    }
+    let _ = writeln!(
+        s,
+        "  ReturnTo P0 (each child's own return distance, l_fail = {} m)",
+        p.l_fail
+    );
+    s
+}
+
+/// Runs the trials from `stor` and `cafe` (people from the world's truth, plans from the
+/// whole-day model) exactly as `person-search trials` would, writes `trials/`, and returns the
+/// page section's HTML.
+fn trials_section(out: &Path, sizes: Sizes, seed: u64) -> Result<(String, Vec<TrialRow>)> {
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: crate::commands::trials::TrialsArgs,
+    }
+    let path = |p: &str| out.join(p).display().to_string();
+    let runs = sizes.runs.to_string();
+    let seed = seed.to_string();
+    let argv = [
+        "trials".to_string(),
+        "--map".into(),
+        path("world/map.yaml"),
+        "--model".into(),
+        path("model/model_day.json"),
+        "--truth".into(),
+        path("world/truth.json"),
+        "--places".into(),
+        path("world/places.json"),
+        "--at".into(),
+        HELP[0].into(),
+        "--at".into(),
+        HELP[1].into(),
+        "--hours".into(),
+        "08:00-18:00".into(),
+        "--runs".into(),
+        runs,
+        "--seed".into(),
+        seed,
+        "--out".into(),
+        path("trials"),
+    ];
+    let args = <Cli as clap::Parser>::try_parse_from(argv)
+        .context("the demo's trials arguments")?
+        .a;
+    let done = crate::commands::trials::execute(&args)?;
+    let dir = out.join("trials");
+    create_dir(&dir)?;
+    for (name, text) in &done.files {
+        write_atomic(&dir.join(name), text.as_bytes())?;
+    }
+    let file = |f: &str| {
+        done.files
+            .iter()
+            .find(|(n, _)| *n == f)
+            .map_or("", |(_, t)| t.as_str())
+    };
+    let rows: Vec<TrialRow> = done
+        .rows
+        .iter()
+        .map(|r| TrialRow {
+            place: HELP.get(r.place).copied().unwrap_or("?").to_string(),
+            strategy: r.strategy.id().to_string(),
+            trials: r.trials,
+            p_success: r.p_success,
+            t_r_mean: r.t_r.map(|t| t.mean),
+            t_r_std: r.t_r.map(|t| t.std),
+            predicted_mtts: r.mu_r_inv.map(|t| t.mean),
+            predicted_p_success: r.p_s_tmax.map(|t| t.mean),
+            exact_p_success: r.exact_p_s_tmax.map(|t| t.mean),
+        })
+        .collect();
+    let fmt = |v: Option<f64>, d: usize| v.map_or_else(|| "–".to_string(), |x| format!("{x:.d$}"));
+    let table_rows: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.place.clone(),
+                r.strategy.clone(),
+                r.trials.to_string(),
+                format!("{:.1} %", 100.0 * r.p_success),
+                match (r.t_r_mean, r.t_r_std) {
+                    (Some(m), Some(s)) => format!("{m:.1} ± {s:.1}"),
+                    _ => "–".into(),
+                },
+                fmt(r.predicted_mtts, 1),
+                fmt(r.predicted_p_success, 2),
+                fmt(r.exact_p_success, 2),
+            ]
+        })
+        .collect();
+    let html = format!(
+        "{}{}{}{}",
+        para(&format!(
+            "People move through the building as the world's truth process says (sitters,              walkers between entrances, lifts and rooms); a person is found when seen within              2 m for 3 s; after finding, the robot returns to the help location. Every strategy              plans online at the run's start, {} runs each from stor and cafe, interleaved,              with the same start times and people for every strategy (trials/).",
+            sizes.runs
+        )),
+        table(
+            &[
+                "place",
+                "method",
+                "trials",
+                "P",
+                "t̄_r ± std (s)",
+                "model μ̄_r⁻¹ (s)",
+                "model p̄_s,T(t_max)",
+                "exact p̄_s,T(t_max)",
+            ],
+            &table_rows
+        ),
+        figure(
+            file("time.svg"),
+            "t_r of the successful runs per method (paper Fig. 8 and 9)."
+        ),
+        pre(file("table.md"))
+    );
+    Ok((html, rows))
+}
+
+/// One row of the trials table as shown on the page.
+#[derive(Debug, Clone, Serialize)]
+struct TrialRow {
+    place: String,
+    strategy: String,
+    trials: usize,
+    p_success: f64,
+    t_r_mean: Option<f64>,
+    t_r_std: Option<f64>,
+    predicted_mtts: Option<f64>,
+    predicted_p_success: Option<f64>,
+    exact_p_success: Option<f64>,
+}
+
+fn page(
+    report: &DemoJson,
+    heat_day: &str,
+    heat_hours: &[(&str, String)],
+    plans: &[(&str, String, String, Vec<u8>)],
+    eval_files: &[(&'static str, String)],
+    trials_html: &str,
+    total: f64,
+) -> String {
+    let w = &report.world;
+    let mut page = Page::new(
+        "person-search demo: finding a helper on a university ground floor",
+        &format!(
+            "The whole pipeline of Stuede et al. (ICRA 2021) on the built-in demo world, seed {}, \
+             made in {total:.1} s{}.",
+            report.seed,
+            if report.quick { " (--quick)" } else { "" }
+        ),
+    );
+    let file = |f: &str| -> &str {
+        eval_files
+            .iter()
+            .find(|(n, _)| *n == f)
+            .map_or("", |(_, t)| t.as_str())
+    };
+    page.section(
+        "world",
+        "The world and the learned model",
+        format!(
+            "{}{}<div class=\"grid\">{}</div>{}",
+            para(&format!(
+                "A 50 m × 25 m ground floor (two lecture halls, a cafeteria, a sitting area, lifts, \
+                 offices, a storage room; world/map.yaml). A robot patrolled it for {} working \
+                 day(s) and logged {} poses and {} track rows ({} track ids for {} of the {} \
+                 people present). The whole-day model observes {} cells of 1 m.",
+                report.sizes.days,
+                w.poses,
+                w.track_rows,
+                w.track_ids,
+                w.people_seen,
+                w.people,
+                w.observed_cells_day_model
+            )),
+            figure(heat_day, "Rates of the whole-day model, which the plans below use."),
+            heat_hours
+                .iter()
+                .map(|(_, svg)| figure(svg, ""))
+                .collect::<String>(),
+            para(
+                "The hourly model (model/model.json, the default 1 h bins) shows the time of day: \
+                 lectures, lunch. With two days of patrols each cell is observed only minutes per \
+                 hour, so its hourly rates are dominated by the Gamma(1, 1) prior (a cell observed \
+                 for a minute without anyone has posterior mean 1/61 per second); the plans, the \
+                 evaluation and the trials therefore use the whole-day model, as the paper's \
+                 experiments used one constant model."
+            )
+        ),
+    );
+    let mut plans_html = String::new();
+    for (name, svg_and_curve, text, xml) in plans {
+        let _ = write!(plans_html, "<h3>From {name}</h3>");
+        plans_html.push_str(svg_and_curve);
+        plans_html.push_str(&pre(text));
+        let _ = write!(
+            plans_html,
+            "<details><summary>tree.xml (BehaviorTree.CPP v4)</summary>{}</details>",
+            pre(&String::from_utf8_lossy(xml))
+        );
+        let rows: Vec<Vec<String>> = report
+            .plans
+            .iter()
+            .filter(|r| r.place == *name)
+            .map(|r| {
+                vec![
+                    r.strategy.clone(),
+                    format!("{:.3}", r.p_success_t_max),
+                    r.mean_time_to_success
+                        .map_or_else(|| "–".into(), |t| format!("{t:.1}")),
+                    format!("{:.3}", r.exact_p_success_t_max),
+                    r.steps.len().to_string(),
+                    r.candidates.to_string(),
+                    format!("{:.1}", r.plan_ms),
+                    r.dir.clone(),
+                ]
+            })
+            .collect();
+        plans_html.push_str(&table(
+            &[
+                "strategy",
+                "p_s,T(200 s)",
+                "μ_T⁻¹ (s)",
+                "exact p_s,T(200 s)",
+                "steps",
+                "candidates",
+                "plan ms",
+                "files",
+            ],
+            &rows,
+        ));
+    }
+    page.section(
+        "plans",
+        "Plans from the storage room and the cafeteria",
+        plans_html,
+    );
+    page.section(
+        "evaluation",
+        "Model-based evaluation (paper Fig. 5 and 6)",
+        format!(
+            "{}{}{}{}",
+            figure(file("success.svg"), ""),
+            figure(file("success_exact.svg"), ""),
+            figure(file("mtts.svg"), ""),
+            pre(file("summary.md"))
+        ),
+    );
+    page.section(
+        "trials",
+        "Simulated field trials (paper Table I, Fig. 8 and 9)",
+        trials_html.to_string(),
+    );
+    let rows: Vec<Vec<String>> = report
+        .seconds
+        .iter()
+        .map(|(s, t)| vec![s.clone(), format!("{t:.2}")])
+        .collect();
+    page.section(
+        "files",
+        "Files and timings",
+        format!(
+            "{}{}",
+            para(
+                "Everything shown here is in this folder: world/ (the inputs a user would bring: \
+                 map, logs), model/, plans/<place>/<strategy>/ (tree.xml, plan.json, plan.svg), \
+                 evaluation/, trials/, and demo.json with the numbers of this page."
+            ),
+            table(&["stage", "seconds"], &rows)
+        ),
+    );
+    page.finish()
+}
