@@ -36,7 +36,13 @@ fn quick_demo_writes_a_consistent_report() {
     assert_eq!(report["world"]["poses"], poses.len());
     assert_eq!(report["world"]["track_rows"], tracks.len());
     let places = json(&out.join("world/places.json"));
-    assert!(places.as_array().unwrap().iter().any(|p| p["name"] == "stor"));
+    assert!(
+        places
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["name"] == "stor")
+    );
 
     // Models.
     let (hourly, _) = read_model(&out.join("model/model.json")).unwrap();
@@ -60,12 +66,23 @@ fn quick_demo_writes_a_consistent_report() {
             plan["prediction"]["p_success_at_t_max"],
             row["p_success_t_max"]
         );
-        assert_eq!(plan["exact"]["p_success_at_t_max"], row["exact_p_success_t_max"]);
+        assert_eq!(
+            plan["exact"]["p_success_at_t_max"],
+            row["exact_p_success_t_max"]
+        );
         read_tree(&std::fs::read_to_string(d.join("tree.xml")).unwrap()).unwrap();
-        assert!(std::fs::read_to_string(d.join("plan.svg")).unwrap().contains("<svg"));
+        assert!(
+            std::fs::read_to_string(d.join("plan.svg"))
+                .unwrap()
+                .contains("<svg")
+        );
         // The page's table shows the plan's prediction.
         let p = plan["prediction"]["p_success_at_t_max"].as_f64().unwrap();
-        assert!(html.contains(&format!("{p:.3}")), "{}: {p:.3} not on the page", d.display());
+        assert!(
+            html.contains(&format!("{p:.3}")),
+            "{}: {p:.3} not on the page",
+            d.display()
+        );
         if row["strategy"] == "psbt" {
             // The PSBT tree on the page is the tree of plan.json.
             for leaf in plan["tree"]["children"][0]["children"].as_array().unwrap() {
@@ -113,7 +130,14 @@ fn quick_demo_writes_a_consistent_report() {
         assert!(html.contains(&format!("<section id=\"{id}\">")), "{id}");
     }
     assert!(html.matches("<svg").count() >= 10);
-    for bad in ["<script", "<link", "src=\"http", "href=\"http", "@import", "url(http"] {
+    for bad in [
+        "<script",
+        "<link",
+        "src=\"http",
+        "href=\"http",
+        "@import",
+        "url(http",
+    ] {
         assert!(!html.contains(bad), "the page references {bad}");
     }
 }
