@@ -386,8 +386,10 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         trials: trial_rows,
     };
     write_atomic(&out.join("demo.json"), json_text(&report)?.as_bytes())?;
+    let eval_tables = evaluation_tables(&summary);
     let page = page(
         &report,
+        &eval_tables,
         &heat_day,
         &heat_hours,
         &plan_sections,
@@ -567,10 +569,52 @@ fn trials_section(out: &Path, sizes: Sizes, seed: u64) -> Result<(String, Vec<Tr
             ]
         })
         .collect();
+    let ends_table = {
+        let ends: Vec<Vec<String>> = done
+            .rows
+            .iter()
+            .map(|r| {
+                vec![
+                    HELP.get(r.place).copied().unwrap_or("?").to_string(),
+                    r.strategy.id().to_string(),
+                    r.ends[0].to_string(),
+                    r.ends[1].to_string(),
+                    r.ends[2].to_string(),
+                    r.ends[3].to_string(),
+                    r.found_waiting.to_string(),
+                    r.found_searching.to_string(),
+                    r.distance
+                        .map_or_else(|| "–".into(), |d| format!("{:.1} ± {:.1}", d.mean, d.std)),
+                ]
+            })
+            .collect();
+        format!(
+            "<h3>How the runs ended</h3>{}",
+            table(
+                &[
+                    "place",
+                    "method",
+                    "returned",
+                    "search failed",
+                    "return failed",
+                    "time limit",
+                    "found waiting",
+                    "found searching",
+                    "metres driven",
+                ],
+                &ends
+            )
+        )
+    };
     let html = format!(
         "{}{}{}{}",
         para(&format!(
-            "People move through the building as the world's truth process says (sitters,              walkers between entrances, lifts and rooms); a person is found when seen within              2 m for 3 s; after finding, the robot returns to the help location. Every strategy              plans online at the run's start, {} runs each from stor and cafe, interleaved,              with the same start times and people for every strategy (trials/).",
+            "People move through the building as the world's truth process says (sitters, \
+             walkers between entrances, lifts and rooms); a person is found when seen within 2 m \
+             for 3 s; after finding, the robot returns to the help location. Every strategy \
+             plans online at the run's start, {} runs each from stor and cafe, started at random \
+             times between 08:00 and 18:00 on five working days, with the same start times and \
+             people for every strategy (trials/).",
             sizes.runs
         )),
         table(
@@ -590,7 +634,7 @@ fn trials_section(out: &Path, sizes: Sizes, seed: u64) -> Result<(String, Vec<Tr
             file("time.svg"),
             "t_r of the successful runs per method (paper Fig. 8 and 9)."
         ),
-        pre(file("table.md"))
+        ends_table
     );
     Ok((html, rows))
 }
@@ -609,8 +653,77 @@ struct TrialRow {
     exact_p_success: Option<f64>,
 }
 
+/// The evaluation summary as HTML tables.
+fn evaluation_tables(summary: &person_search_core::evaluate::EvalSummary) -> String {
+    let header: Vec<String> = std::iter::once("strategy".to_string())
+        .chain(summary.times.iter().map(|t| format!("{t:.0} s")))
+        .chain(std::iter::once("μ_T⁻¹ (s)".to_string()))
+        .collect();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let cell = |b: &person_search_core::stats::Summary, d: usize| {
+        format!("{:.d$} [{:.d$}, {:.d$}]", b.median, b.q1, b.q3)
+    };
+    let rows = |exact: bool| -> Vec<Vec<String>> {
+        summary
+            .strategies
+            .iter()
+            .map(|st| {
+                let (ps, mt) = if exact {
+                    (&st.exact_p_success, &st.exact_mtts)
+                } else {
+                    (&st.p_success, &st.mtts)
+                };
+                std::iter::once(st.strategy.id().to_string())
+                    .chain(ps.iter().map(|b| cell(b, 3)))
+                    .chain(std::iter::once(
+                        mt.as_ref().map_or_else(|| "–".into(), |m| cell(m, 1)),
+                    ))
+                    .collect()
+            })
+            .collect()
+    };
+    let cmp: Vec<Vec<String>> = summary
+        .psbt_vs_best_other
+        .iter()
+        .map(|c| {
+            vec![
+                format!("{:.0} s", c.t),
+                c.best_other.id().to_string(),
+                format!("{:+.4}", c.mean_difference),
+                format!("{:+.1} %", c.relative_percent),
+                c.exact_best_other.id().to_string(),
+                format!("{:+.4}", c.exact_mean_difference),
+                c.psbt_at_least_w
+                    .map_or_else(|| "–".into(), |f| format!("{:.1} %", 100.0 * f)),
+            ]
+        })
+        .collect();
+    format!(
+        "<h3>p_s,T(t) by each strategy's engine: median [quartiles]</h3>{}\
+         <h3>The same trees, exact (schedule engine)</h3>{}\
+         <h3>PSBT minus the best other strategy (mean over poses)</h3>{}\
+         <p class=\"note\">The paper's Fig. 5 medians at 140 s: PSBT 0.655, GM 0.622, NW 0.582, \
+         GC 0.538, W 0.321, RND 0.193 (its building and model).</p>",
+        table(&header, &rows(false)),
+        table(&header, &rows(true)),
+        table(
+            &[
+                "t",
+                "best other",
+                "PSBT − other",
+                "relative",
+                "exact: best other",
+                "exact: PSBT − other",
+                "PSBT ≥ W (share of poses)",
+            ],
+            &cmp
+        )
+    )
+}
+
 fn page(
     report: &DemoJson,
+    eval_tables: &str,
     heat_day: &str,
     heat_hours: &[(&str, String)],
     plans: &[(&str, String, String, Vec<u8>)],
@@ -722,7 +835,7 @@ fn page(
             figure(file("success.svg"), ""),
             figure(file("success_exact.svg"), ""),
             figure(file("mtts.svg"), ""),
-            pre(file("summary.md"))
+            eval_tables
         ),
     );
     page.section(
