@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::Command;
 
-use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::grid::Point;
 use person_search_core::model::RateField;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
@@ -21,7 +21,11 @@ use person_search_sbt::Tree;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn btcpp_available() -> bool {
+use crate::util::{small_floor, small_rates};
+
+/// Whether python3 can import behaviortreepy (a failure when `PERSON_SEARCH_REQUIRE_BTCPP` is
+/// set; otherwise a printed SKIP).
+pub fn btcpp_available() -> bool {
     let ok = Command::new("python3")
         .args(["-c", "import behaviortreepy"])
         .output()
@@ -40,31 +44,10 @@ fn btcpp_available() -> bool {
     ok
 }
 
-/// A small floor: 20 m × 10 m at 0.1 m with a wall and a door, busy on the right.
 fn world() -> (PlanningSpace, RateField) {
-    let g = GridGeometry::new(200, 100, 0.1, [0.0; 3]).unwrap();
-    let mut cells = vec![Occupancy::Free; g.len()];
-    for j in 0..100 {
-        for i in 0..200 {
-            let c = g.cell_centre(i, j);
-            let outer = c.x < 0.2 || c.x > 19.8 || c.y < 0.2 || c.y > 9.8;
-            let wall = (9.9..=10.1).contains(&c.x) && !(4.0..=5.5).contains(&c.y);
-            if outer || wall {
-                cells[g.index(i, j)] = Occupancy::Occupied;
-            }
-        }
-    }
-    let grid = OccupancyGrid::from_cells(g, cells).unwrap();
-    let mg = GridGeometry::new(20, 10, 1.0, [0.0; 3]).unwrap();
-    let rates = (0..mg.len())
-        .map(|k| {
-            let c = mg.index_centre(k);
-            0.0005 + 0.01 * (-(c.x - 16.0).powi(2) / 6.0).exp()
-        })
-        .collect();
     (
-        PlanningSpace::new(&grid, 0.3).unwrap(),
-        RateField::new(mg, 0, rates),
+        PlanningSpace::new(&small_floor(), 0.3).unwrap(),
+        small_rates(),
     )
 }
 
@@ -99,7 +82,8 @@ fn leaf_names(node: &XmlNode, out: &mut Vec<String>) {
     }
 }
 
-fn status_name(s: Status) -> &'static str {
+/// BehaviorTree.CPP's name of a status.
+pub fn status_name(s: Status) -> &'static str {
     match s {
         Status::Success => "SUCCESS",
         Status::Failure => "FAILURE",
@@ -173,8 +157,20 @@ fn exported_trees_tick_the_same_in_behaviortree_cpp() {
             }
         }
     }
-    let cases_path = dir.path().join("cases.json");
-    std::fs::write(&cases_path, serde_json::to_vec(&cases).unwrap()).unwrap();
+    compare_with_btcpp(dir.path(), &cases, &expected, true);
+}
+
+/// Runs `cases` (the conformance.py input) in BehaviorTree.CPP and asserts each result equals
+/// `expected` (status, tick count, trace); with `check_models`, also that the files'
+/// `TreeNodesModel` had no error.
+pub fn compare_with_btcpp(
+    dir: &std::path::Path,
+    cases: &[serde_json::Value],
+    expected: &[(Status, u64, Trace)],
+    check_models: bool,
+) {
+    let cases_path = dir.join("cases.json");
+    std::fs::write(&cases_path, serde_json::to_vec(cases).unwrap()).unwrap();
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/btcpp/conformance.py");
     let out = Command::new("python3")
         .arg(&script)
@@ -188,8 +184,10 @@ fn exported_trees_tick_the_same_in_behaviortree_cpp() {
     );
     let results: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(results.len(), expected.len());
-    for (i, (r, (status, ticks, trace))) in results.iter().zip(&expected).enumerate() {
-        assert_eq!(r["model_errors"], serde_json::json!([]), "case {i}: {r}");
+    for (i, (r, (status, ticks, trace))) in results.iter().zip(expected).enumerate() {
+        if check_models {
+            assert_eq!(r["model_errors"], serde_json::json!([]), "case {i}: {r}");
+        }
         assert_eq!(r["status"], status_name(*status), "case {i}: {r}");
         assert_eq!(r["ticks"], *ticks, "case {i}: {r}");
         let theirs: Vec<String> = r["trace"]

@@ -3,35 +3,23 @@
 
 use std::path::{Path, PathBuf};
 
-use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
+use person_search_core::grid::GridGeometry;
 use person_search_core::model::{ModelParams, PeopleModel};
 use person_search_io::bt_xml::{XmlNode, read_tree};
 use person_search_io::map::write_map;
 use person_search_io::model_file::{ModelMeta, write_model};
 
-use crate::util::{assert_clean_failure, run};
+use crate::util::{assert_clean_failure, run, small_floor, small_rate};
 
 /// A 20 m × 10 m floor at 0.1 m (wall with a door at x = 10) and a model learned "by hand":
 /// busy on the right, quiet on the left, observed everywhere for an hour in bin 9.
 pub fn small_world(dir: &Path) -> (PathBuf, PathBuf) {
-    let g = GridGeometry::new(200, 100, 0.1, [0.0; 3]).unwrap();
-    let mut cells = vec![Occupancy::Free; g.len()];
-    for j in 0..100 {
-        for i in 0..200 {
-            let c = g.cell_centre(i, j);
-            let outer = c.x < 0.2 || c.x > 19.8 || c.y < 0.2 || c.y > 9.8;
-            let wall = (9.9..=10.1).contains(&c.x) && !(4.0..=5.5).contains(&c.y);
-            if outer || wall {
-                cells[g.index(i, j)] = Occupancy::Occupied;
-            }
-        }
-    }
-    let grid = OccupancyGrid::from_cells(g, cells).unwrap();
+    let grid = small_floor();
     let map = write_map(dir, "map", &grid).unwrap();
     let mut model = PeopleModel::over_map(&grid, &ModelParams::default()).unwrap();
     for cell in 0..model.cell_count() {
         let c = model.geometry().index_centre(cell);
-        let rate = 0.0005 + 0.01 * (-(c.x - 16.0).powi(2) / 6.0).exp();
+        let rate = small_rate(c.x);
         model.observe(cell, 9, 3600.0, (rate * 3600.0).round());
     }
     let model_path = dir.join("model.json");

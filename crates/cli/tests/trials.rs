@@ -4,25 +4,22 @@
 //! BehaviorTree.CPP itself.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use person_search_core::execution::leaves::{LeafKind, SearchLeaf, executable_tree};
 use person_search_core::execution::scripted::{Script, ScriptedRobot, traced};
-use person_search_core::grid::{GridGeometry, Point};
-use person_search_core::model::RateField;
+use person_search_core::grid::Point;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::{Executor, Status};
 use person_search_io::bt_xml::{from_plan, write_tree};
-use person_search_io::map::load_map;
 use person_search_sbt::Tree;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::btcpp::{btcpp_available, compare_with_btcpp, status_name};
 use crate::plan::small_world;
-use crate::util::{assert_clean_failure, run, shared_data};
+use crate::util::{assert_clean_failure, run, shared_data, small_floor, small_rates};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -583,52 +580,14 @@ fn trials_replay_the_eth_dataset_on_its_map() {
 // BehaviorTree.CPP: the executable trees, acting through a scripted robot, tick like the
 // exported XML in BehaviorTree.CPP with the same scripted leaf outcomes.
 
-fn btcpp_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import behaviortreepy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("PERSON_SEARCH_REQUIRE_BTCPP").is_none(),
-            "PERSON_SEARCH_REQUIRE_BTCPP is set but python3 cannot import behaviortreepy"
-        );
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIP executable trees in BehaviorTree.CPP: python3 with behaviortreepy not found"
-        );
-    }
-    ok
-}
-
-fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Success => "SUCCESS",
-        Status::Failure => "FAILURE",
-        Status::Running => "RUNNING",
-    }
-}
-
 #[test]
 fn executable_trees_tick_like_behaviortree_cpp() {
     if !btcpp_available() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
-    let (map, _) = small_world(tmp.path());
-    let grid = load_map(&map).unwrap().grid;
-    let space = PlanningSpace::new(&grid, 0.3).unwrap();
-    let mg = GridGeometry::new(20, 10, 1.0, [0.0; 3]).unwrap();
-    let rates = RateField::new(
-        mg,
-        0,
-        (0..mg.len())
-            .map(|k| {
-                let c = mg.index_centre(k);
-                0.0005 + 0.01 * (-(c.x - 16.0).powi(2) / 6.0).exp()
-            })
-            .collect(),
-    );
+    let space = PlanningSpace::new(&small_floor(), 0.3).unwrap();
+    let rates = small_rates();
     let params = PlannerParams::default();
     let mut rng = ChaCha8Rng::seed_from_u64(88);
     let mut cases = Vec::new();
@@ -682,31 +641,8 @@ fn executable_trees_tick_like_behaviortree_cpp() {
             }
         }
     }
-    let cases_path = tmp.path().join("cases.json");
-    std::fs::write(&cases_path, serde_json::to_vec(&cases).unwrap()).unwrap();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/btcpp/conformance.py");
-    let out = Command::new("python3")
-        .arg(&script)
-        .arg(&cases_path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "conformance.py failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let results: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(results.len(), expected.len());
-    assert_eq!(results.len(), 40);
-    for (i, (r, (status, ticks, trace))) in results.iter().zip(&expected).enumerate() {
-        assert_eq!(r["status"], status_name(*status), "case {i}: {r}");
-        assert_eq!(r["ticks"], *ticks, "case {i}: {r}");
-        let theirs: Vec<String> = r["trace"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap().to_string())
-            .collect();
-        assert_eq!(&theirs, trace, "case {i}");
-    }
+    assert_eq!(cases.len(), 40);
+    // These trees come from the same exporter as the conformance test's, whose TreeNodesModel
+    // checks cover them; here the point is the leaves acting through a robot.
+    compare_with_btcpp(tmp.path(), &cases, &expected, false);
 }

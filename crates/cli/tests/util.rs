@@ -4,6 +4,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
+use person_search_core::model::RateField;
+
 /// The result of one run of the binary.
 #[derive(Debug)]
 pub struct Run {
@@ -71,4 +74,34 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
         );
         None
     }
+}
+
+/// A small floor for tests: 20 m × 10 m at 0.1 m, outer walls, and a wall at x = 10 with a door
+/// at y 4–5.5.
+pub fn small_floor() -> OccupancyGrid {
+    let g = GridGeometry::new(200, 100, 0.1, [0.0; 3]).unwrap();
+    OccupancyGrid::from_fn(g, |c| {
+        let outer = c.x < 0.2 || c.x > 19.8 || c.y < 0.2 || c.y > 9.8;
+        let wall = (9.9..=10.1).contains(&c.x) && !(4.0..=5.5).contains(&c.y);
+        if outer || wall {
+            Occupancy::Occupied
+        } else {
+            Occupancy::Free
+        }
+    })
+}
+
+/// The people rate over [`small_floor`] (1 m cells, events per second): quiet on the left,
+/// busy around x = 16 m.
+pub fn small_rate(x: f64) -> f64 {
+    0.0005 + 0.01 * (-(x - 16.0).powi(2) / 6.0).exp()
+}
+
+/// [`small_rate`] as a rate field.
+pub fn small_rates() -> RateField {
+    let mg = GridGeometry::new(20, 10, 1.0, [0.0; 3]).unwrap();
+    let rates = (0..mg.len())
+        .map(|k| small_rate(mg.index_centre(k).x))
+        .collect();
+    RateField::new(mg, 0, rates)
 }

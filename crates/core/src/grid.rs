@@ -368,6 +368,15 @@ impl OccupancyGrid {
         Self::from_parts(geometry, cells, values)
     }
 
+    /// A grid whose cell states are `state(centre)` of each cell's world centre (for synthetic
+    /// maps in tests, benchmarks and generators).
+    pub fn from_fn(geometry: GridGeometry, state: impl Fn(Point) -> Occupancy) -> Self {
+        let cells = (0..geometry.len())
+            .map(|k| state(geometry.index_centre(k)))
+            .collect();
+        Self::from_cells(geometry, cells).expect("one state per cell")
+    }
+
     /// A grid from states and `nav_msgs/OccupancyGrid` values (both flat, row 0 at the bottom).
     ///
     /// # Errors
@@ -436,6 +445,51 @@ impl OccupancyGrid {
     pub fn free_area_m2(&self) -> f64 {
         self.counts().free as f64 * self.geometry.cell_area()
     }
+}
+
+/// Visits, in order from `a` to `b`, every grid cell `(i, j)` the segment touches (exact
+/// traversal, Amanatides & Woo 1987; cells may lie outside the grid, so indices are signed).
+/// Stops early, returning `false`, as soon as `visit` returns `false`; returns `true` when every
+/// cell was visited.
+pub fn visit_segment_cells(
+    geometry: &GridGeometry,
+    a: Point,
+    b: Point,
+    mut visit: impl FnMut(i64, i64) -> bool,
+) -> bool {
+    let (ax, ay) = geometry.world_to_grid(a);
+    let (bx, by) = geometry.world_to_grid(b);
+    let (mut i, mut j) = (ax.floor() as i64, ay.floor() as i64);
+    let (ie, je) = (bx.floor() as i64, by.floor() as i64);
+    let (dx, dy) = (bx - ax, by - ay);
+    let axis = |d: f64, start: f64, cell: i64| -> (i64, f64, f64) {
+        if d > 0.0 {
+            (1, (cell as f64 + 1.0 - start) / d, 1.0 / d)
+        } else if d < 0.0 {
+            (-1, (start - cell as f64) / -d, -1.0 / d)
+        } else {
+            (0, f64::INFINITY, f64::INFINITY)
+        }
+    };
+    let (si, mut tx, dtx) = axis(dx, ax, i);
+    let (sj, mut ty, dty) = axis(dy, ay, j);
+    if !visit(i, j) {
+        return false;
+    }
+    // Exactly |Δi| + |Δj| cell crossings lead to the end cell.
+    for _ in 0..(ie - i).abs() + (je - j).abs() {
+        if tx < ty {
+            i += si;
+            tx += dtx;
+        } else {
+            j += sj;
+            ty += dty;
+        }
+        if !visit(i, j) {
+            return false;
+        }
+    }
+    true
 }
 
 /// Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher 2012).

@@ -29,18 +29,15 @@ use rand_chacha::ChaCha8Rng;
 /// A 20 m × 10 m floor at 0.1 m: outer walls and a wall at x = 10 with a door at y 4–5.5.
 fn floor() -> OccupancyGrid {
     let g = GridGeometry::new(200, 100, 0.1, [0.0; 3]).unwrap();
-    let mut cells = vec![Occupancy::Free; g.len()];
-    for j in 0..100 {
-        for i in 0..200 {
-            let c = g.cell_centre(i, j);
-            let outer = c.x < 0.2 || c.x > 19.8 || c.y < 0.2 || c.y > 9.8;
-            let wall = (9.9..=10.1).contains(&c.x) && !(4.0..=5.5).contains(&c.y);
-            if outer || wall {
-                cells[g.index(i, j)] = Occupancy::Occupied;
-            }
+    OccupancyGrid::from_fn(g, |c| {
+        let outer = c.x < 0.2 || c.x > 19.8 || c.y < 0.2 || c.y > 9.8;
+        let wall = (9.9..=10.1).contains(&c.x) && !(4.0..=5.5).contains(&c.y);
+        if outer || wall {
+            Occupancy::Occupied
+        } else {
+            Occupancy::Free
         }
-    }
-    OccupancyGrid::from_cells(g, cells).unwrap()
+    })
 }
 
 /// The floor's rates (1 m cells): quiet on the left, busy around x = 16.

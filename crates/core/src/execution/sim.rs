@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 use super::people::Crowd;
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
 use crate::actions::polyline_length;
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, visit_segment_cells};
 use crate::planning::{AStar, DistanceField, PlanningSpace};
 
 /// What blocks the robot's view.
@@ -227,50 +227,23 @@ impl<'a> SimWorld<'a> {
     }
 
     /// Whether the straight line from `a` to `b` crosses no opaque cell (the cells of the two
-    /// end points do not count).
+    /// end points, and cells outside the map, do not count).
     pub fn line_of_sight(&self, a: Point, b: Point) -> bool {
         if self.opaque.is_empty() {
             return true;
         }
         let g = &self.geometry;
-        let (ax, ay) = g.world_to_grid(a);
-        let (bx, by) = g.world_to_grid(b);
         let (w, h) = (g.width() as i64, g.height() as i64);
-        let (mut i, mut j) = (ax.floor() as i64, ay.floor() as i64);
-        let (ie, je) = (bx.floor() as i64, by.floor() as i64);
-        let (dx, dy) = (bx - ax, by - ay);
-        let axis = |d: f64, start: f64, cell: i64| -> (i64, f64, f64) {
-            if d > 0.0 {
-                (1, (cell as f64 + 1.0 - start) / d, 1.0 / d)
-            } else if d < 0.0 {
-                (-1, (start - cell as f64) / -d, -1.0 / d)
-            } else {
-                (0, f64::INFINITY, f64::INFINITY)
-            }
-        };
-        let (si, mut tx, dtx) = axis(dx, ax, i);
-        let (sj, mut ty, dty) = axis(dy, ay, j);
-        // At most |Δi| + |Δj| cell crossings.
-        let n = (ie - i).abs() + (je - j).abs();
-        for _ in 0..n {
-            if tx < ty {
-                i += si;
-                tx += dtx;
-            } else {
-                j += sj;
-                ty += dty;
-            }
-            if i == ie && j == je {
-                return true;
-            }
-            if i < 0 || j < 0 || i >= w || j >= h {
-                continue;
-            }
-            if self.opaque[(j * w + i) as usize] {
-                return false;
-            }
-        }
-        true
+        let ends = [g.world_to_grid(a), g.world_to_grid(b)]
+            .map(|(x, y)| (x.floor() as i64, y.floor() as i64));
+        visit_segment_cells(g, a, b, |i, j| {
+            ends.contains(&(i, j))
+                || i < 0
+                || j < 0
+                || i >= w
+                || j >= h
+                || !self.opaque[(j * w + i) as usize]
+        })
     }
 }
 

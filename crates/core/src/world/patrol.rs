@@ -42,7 +42,7 @@ use super::rng::{
     uniform, unit,
 };
 use super::truth::{AreaKind, Dwell};
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, visit_segment_cells};
 use crate::model::{Pose, TrackPoint};
 use crate::planning::{AStar, PlanningSpace};
 
@@ -708,41 +708,13 @@ impl Timeline<'_> {
     }
 }
 
-/// Whether the segment from `a` to `b` crosses no opaque cell: an exact traversal of every
-/// cell the segment touches (Amanatides & Woo 1987). Leaving the map blocks the view.
+/// Whether the segment from `a` to `b` crosses no opaque cell: every cell the segment touches
+/// ([`visit_segment_cells`], exact), both ends included; leaving the map blocks the view.
 pub(crate) fn line_of_sight(g: &GridGeometry, opaque: &[bool], a: Point, b: Point) -> bool {
-    let (ax, ay) = g.world_to_grid(a);
-    let (bx, by) = g.world_to_grid(b);
     let (w, h) = (g.width() as i64, g.height() as i64);
-    let (mut i, mut j) = (ax.floor() as i64, ay.floor() as i64);
-    let (ie, je) = (bx.floor() as i64, by.floor() as i64);
-    let (dx, dy) = (bx - ax, by - ay);
-    let axis = |d: f64, start: f64, cell: i64| -> (i64, f64, f64) {
-        if d > 0.0 {
-            (1, (cell as f64 + 1.0 - start) / d, 1.0 / d)
-        } else if d < 0.0 {
-            (-1, (start - cell as f64) / -d, -1.0 / d)
-        } else {
-            (0, f64::INFINITY, f64::INFINITY)
-        }
-    };
-    let (si, mut tx, dtx) = axis(dx, ax, i);
-    let (sj, mut ty, dty) = axis(dy, ay, j);
-    loop {
-        if i < 0 || j < 0 || i >= w || j >= h || opaque[(j * w + i) as usize] {
-            return false;
-        }
-        if (i == ie && j == je) || (tx > 1.0 && ty > 1.0) {
-            return true;
-        }
-        if tx < ty {
-            tx += dtx;
-            i += si;
-        } else {
-            ty += dty;
-            j += sj;
-        }
-    }
+    visit_segment_cells(g, a, b, |i, j| {
+        i >= 0 && j >= 0 && i < w && j < h && !opaque[(j * w + i) as usize]
+    })
 }
 
 /// The lecture halls' closing times: for each lecture flow (a stay in a lecture-hall area
