@@ -570,35 +570,11 @@ impl<'a> HelpContext<'a> {
                     (SearchTree { steps }, 1)
                 }
             }
-            Strategy::Nw => {
-                let mut steps = Vec::new();
-                let mut last = 0;
-                for &i in &order {
-                    steps.push(Step::Search { from: last, to: i });
-                    last = i;
-                }
-                if steps.is_empty() {
-                    (SearchTree::wait_only(), 1)
-                } else {
-                    (SearchTree { steps }, 1)
-                }
-            }
-            Strategy::Rnd => {
-                let mut steps = Vec::new();
-                let mut last = 0;
-                for &i in &order {
-                    steps.push(Step::Search { from: last, to: i });
-                    if rand::RngExt::random::<bool>(&mut rng) {
-                        steps.push(Step::Wait { place: i });
-                    }
-                    last = i;
-                }
-                if steps.is_empty() {
-                    (SearchTree::wait_only(), 1)
-                } else {
-                    (SearchTree { steps }, 1)
-                }
-            }
+            Strategy::Nw => (tour_tree(&order, |_| false), 1),
+            Strategy::Rnd => (
+                tour_tree(&order, |_| rand::RngExt::random::<bool>(&mut rng)),
+                1,
+            ),
             Strategy::Psbt | Strategy::PsbtExact => {
                 let best = actions.best_candidate(&order, strategy.engine(), p);
                 (best.tree, best.candidates)
@@ -634,6 +610,25 @@ impl<'a> HelpContext<'a> {
             warnings,
             timings,
         }
+    }
+}
+
+/// The tree that searches to every place of `order` in turn and waits at the places where
+/// `wait(place)` says so; W alone when `order` is empty.
+fn tour_tree(order: &[usize], mut wait: impl FnMut(usize) -> bool) -> SearchTree {
+    let mut steps = Vec::new();
+    let mut last = 0;
+    for &i in order {
+        steps.push(Step::Search { from: last, to: i });
+        if wait(i) {
+            steps.push(Step::Wait { place: i });
+        }
+        last = i;
+    }
+    if steps.is_empty() {
+        SearchTree::wait_only()
+    } else {
+        SearchTree { steps }
     }
 }
 
