@@ -15,10 +15,6 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-#[expect(
-    clippy::large_enum_variant,
-    reason = "parsed once per process; boxing the argument structs would only add noise"
-)]
 pub enum Command {
     /// The whole pipeline on the built-in demo world, with an HTML report (index.html).
     Demo(crate::commands::demo::DemoArgs),

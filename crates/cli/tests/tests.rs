@@ -2,6 +2,7 @@
 
 mod analyze;
 mod btcpp;
+mod config;
 mod demo;
 mod evaluate;
 mod map;

@@ -33,10 +33,23 @@
 //! l_fail = 100.0            # m
 //! speed = 0.5               # m/s
 //! t_max = 200.0             # s
+//!
+//! [simulation]              # the simulated robot of `trials`
+//! dt = 0.1                  # s
+//! speed = 0.5               # m/s
+//! l_fail = 100.0            # m
+//! confirm_time = 3.0        # s within r to count as found
+//! fov_deg = 360.0
+//! sight = "walls"           # "walls" | "all" | "none"
+//! max_time = 1800.0         # s
 //! ```
+//!
+//! `learn` reads `[model]` and `[learn]`, `plan` and `evaluate` read `[map]` and `[planner]`,
+//! `trials` all of them; command-line flags override the file.
 
 use std::path::Path;
 
+use person_search_core::execution::sim::SimParams;
 use person_search_core::model::{LearnParams, ModelParams};
 use person_search_core::planner::PlannerParams;
 use serde::{Deserialize, Serialize};
@@ -68,6 +81,9 @@ pub struct Config {
     pub learn: LearnParams,
     /// `[planner]` and `[planner.actions]`.
     pub planner: PlannerParams,
+    /// `[simulation]`: the simulated robot and its perception in `trials` (its detection radius
+    /// is always `[planner.actions] detection_radius`).
+    pub simulation: SimParams,
 }
 
 /// Why a configuration file was refused.
@@ -116,6 +132,9 @@ impl Config {
         self.planner
             .validate()
             .map_err(|e| format!("[planner] {e}"))?;
+        self.simulation
+            .validate()
+            .map_err(|e| format!("[simulation] {e}"))?;
         Ok(())
     }
 
@@ -196,6 +215,8 @@ mod tests {
             ("[map]\nrobot_radius = -1\n", "robot_radius"),
             ("[model]\ncell_size = 0\n", "cell_size"),
             ("[learn]\nstep = -1\n", "step"),
+            ("[simulation]\ndt = 0.5\n", "dt"),
+            ("[simulation]\nsight = \"glass\"\n", "sight"),
             ("not toml at all [", "c.toml"),
         ];
         for (text, key) in cases {

@@ -38,47 +38,50 @@ pub struct LearnArgs {
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Cell side in metres.
-    #[arg(long, default_value_t = 1.0)]
-    pub cell_size: f64,
-    /// Time bin length in seconds.
-    #[arg(long, default_value_t = 3600.0)]
-    pub bin_length: f64,
-    /// Period of the time bins in seconds (86400: bins are times of day).
-    #[arg(long, default_value_t = 86_400.0)]
-    pub period: f64,
-    /// Training range in metres (cells and tracks this close to the robot are observed).
-    #[arg(long, default_value_t = 5.0)]
-    pub range: f64,
-    /// Variance above which a cell counts as unobserved (default 1/60²: about a minute of
-    /// observation).
-    #[arg(long, default_value_t = person_search_core::model::DEFAULT_MAX_VARIANCE)]
-    pub max_variance: f64,
-    /// Observation step Δσ in seconds.
-    #[arg(long, default_value_t = 1.0)]
-    pub step: f64,
-    /// Longest pose gap in seconds over which the pose is interpolated.
-    #[arg(long, default_value_t = 2.0)]
-    pub max_pose_gap: f64,
-    /// Minimum observed duration of a track in seconds.
-    #[arg(long, default_value_t = 3.0)]
-    pub min_track_duration: f64,
-    /// Track segments end after the person moved this many metres.
-    #[arg(long, default_value_t = 1.0)]
-    pub segment_distance: f64,
-    /// Track segments end after this many seconds.
-    #[arg(long, default_value_t = 20.0)]
-    pub segment_duration: f64,
+    /// Cell side in metres (default: 1, or the configuration's [model] cell_size).
+    #[arg(long)]
+    pub cell_size: Option<f64>,
+    /// Time bin length in seconds (default: 3600).
+    #[arg(long)]
+    pub bin_length: Option<f64>,
+    /// Period of the time bins in seconds (default: 86400, so bins are times of day).
+    #[arg(long)]
+    pub period: Option<f64>,
+    /// Training range in metres: cells and tracks this close to the robot are observed (default: 5).
+    #[arg(long)]
+    pub range: Option<f64>,
+    /// Variance above which a cell counts as unobserved (default: 1/60², about a minute of observation).
+    #[arg(long)]
+    pub max_variance: Option<f64>,
+    /// Observation step Δσ in seconds (default: 1).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Longest pose gap in seconds over which the pose is interpolated (default: 2).
+    #[arg(long)]
+    pub max_pose_gap: Option<f64>,
+    /// Minimum observed duration of a track in seconds (default: 3).
+    #[arg(long)]
+    pub min_track_duration: Option<f64>,
+    /// Track segments end after the person moved this many metres (default: 1).
+    #[arg(long)]
+    pub segment_distance: Option<f64>,
+    /// Track segments end after this many seconds (default: 20).
+    #[arg(long)]
+    pub segment_duration: Option<f64>,
     /// Time of day of the logs' t = 0 when they hold time since a start: seconds, HH:MM or
     /// HH:MM:SS (default 0: t is seconds since midnight or Unix time, UTC).
-    #[arg(long, default_value = "0")]
-    pub start_time: String,
-    /// Prior shape α0.
-    #[arg(long, default_value_t = 1.0)]
-    pub prior_alpha: f64,
-    /// Prior rate β0 in seconds.
-    #[arg(long, default_value_t = 1.0)]
-    pub prior_beta: f64,
+    #[arg(long)]
+    pub start_time: Option<String>,
+    /// Prior shape α0 (default: 1).
+    #[arg(long)]
+    pub prior_alpha: Option<f64>,
+    /// Prior rate β0 in seconds (default: 1).
+    #[arg(long)]
+    pub prior_beta: Option<f64>,
+    /// Configuration file (TOML): its [model] and [learn] sections give the defaults of the
+    /// options above (`person-search config` prints them).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -116,23 +119,28 @@ struct Summary<'a> {
 
 /// Runs `learn`.
 pub fn run(a: &LearnArgs) -> Result<()> {
+    let config = crate::commands::plan::load_config(a.config.as_deref())?;
+    let (m, l) = (config.model, config.learn);
     let params = ModelParams {
-        cell_size: a.cell_size,
-        bin_length: a.bin_length,
-        period: a.period,
-        alpha0: a.prior_alpha,
-        beta0: a.prior_beta,
-        max_variance: a.max_variance,
+        cell_size: a.cell_size.unwrap_or(m.cell_size),
+        bin_length: a.bin_length.unwrap_or(m.bin_length),
+        period: a.period.unwrap_or(m.period),
+        alpha0: a.prior_alpha.unwrap_or(m.alpha0),
+        beta0: a.prior_beta.unwrap_or(m.beta0),
+        max_variance: a.max_variance.unwrap_or(m.max_variance),
     };
     params.validate().context("invalid model option")?;
     let learn = LearnParams {
-        step: a.step,
-        training_range: a.range,
-        max_pose_gap: a.max_pose_gap,
-        min_track_duration: a.min_track_duration,
-        segment_distance: a.segment_distance,
-        segment_duration: a.segment_duration,
-        time_offset: parse_time_of_day(&a.start_time).context("--start-time")?,
+        step: a.step.unwrap_or(l.step),
+        training_range: a.range.unwrap_or(l.training_range),
+        max_pose_gap: a.max_pose_gap.unwrap_or(l.max_pose_gap),
+        min_track_duration: a.min_track_duration.unwrap_or(l.min_track_duration),
+        segment_distance: a.segment_distance.unwrap_or(l.segment_distance),
+        segment_duration: a.segment_duration.unwrap_or(l.segment_duration),
+        time_offset: match &a.start_time {
+            Some(t) => parse_time_of_day(t).context("--start-time")?,
+            None => l.time_offset,
+        },
     };
     learn.validate().context("invalid learning option")?;
     let tracks = read_tracks(&a.tracks)?;
@@ -145,7 +153,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         }
         None if a.poses.is_some() => bail!("--map is required with --poses"),
         None => {
-            let g = grid_over_tracks(&tracks, a.cell_size)?;
+            let g = grid_over_tracks(&tracks, params.cell_size)?;
             (PeopleModel::new(g, &params)?, vec![true; g.len()])
         }
     };
@@ -188,7 +196,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         out: a.out.display().to_string(),
         observer,
         grid: [model.geometry().width(), model.geometry().height()],
-        cell_size: a.cell_size,
+        cell_size: params.cell_size,
         bins,
         observed_cells_per_bin: (0..bins).map(|b| model.observed_count(b)).collect(),
         max_rate: (0..bins)
@@ -203,7 +211,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         println!("wrote {}", summary.out);
         println!(
             "grid:    {} x {} cells of {} m, {} bins of {} s",
-            summary.grid[0], summary.grid[1], a.cell_size, bins, a.bin_length
+            summary.grid[0], summary.grid[1], params.cell_size, bins, params.bin_length
         );
         println!(
             "steps:   {} ({} observing, {} in pose gaps), {:.0} cell-seconds observed",

@@ -95,23 +95,23 @@ pub struct TrialsArgs {
     /// planner's l_fail).
     #[arg(long)]
     pub l_fail: Option<f64>,
-    /// Simulation time step in seconds (at most 0.1).
-    #[arg(long, default_value_t = 0.1)]
-    pub dt: f64,
-    /// Longest run in seconds; a tree still running then fails the run.
-    #[arg(long, default_value_t = 1800.0)]
-    pub max_time: f64,
-    /// How long a person must stay within r (and in view) to count as found, seconds (the
-    /// paper's 3 s).
-    #[arg(long, default_value_t = 3.0)]
-    pub confirm: f64,
-    /// Field of view in degrees (360: all around).
-    #[arg(long, default_value_t = 360.0)]
-    pub fov: f64,
+    /// Simulation time step in seconds, at most 0.1 (default: 0.1, or [simulation] dt).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Longest run in seconds; a tree still running then fails the run (default: 1800).
+    #[arg(long)]
+    pub max_time: Option<f64>,
+    /// How long a person must stay within r (and in view) to count as found, seconds
+    /// (default: the paper's 3 s).
+    #[arg(long)]
+    pub confirm: Option<f64>,
+    /// Field of view in degrees (default: 360, all around).
+    #[arg(long)]
+    pub fov: Option<f64>,
     /// What blocks the view: walls (connected wall structure; furniture does not), all
-    /// (every occupied cell), none.
-    #[arg(long, default_value = "walls")]
-    pub sight: String,
+    /// (every occupied cell), none (default: walls).
+    #[arg(long)]
+    pub sight: Option<String>,
     /// Configuration file (TOML): planner, map and model parameters.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -286,19 +286,23 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     if a.threads == Some(0) {
         bail!("--threads 0: expected at least one thread");
     }
-    let sight = Sight::from_id(a.sight.trim())
-        .with_context(|| format!("--sight {:?}: expected walls, all or none", a.sight))?;
+    let base = config.simulation;
+    let sight = match a.sight.as_deref() {
+        Some(text) => Sight::from_id(text.trim())
+            .with_context(|| format!("--sight {text:?}: expected walls, all or none"))?,
+        None => base.sight,
+    };
     let actions = &config.planner.actions;
     let sim = SimParams {
-        dt: a.dt,
-        speed: a.speed.unwrap_or(actions.speed),
-        l_fail: a.l_fail.unwrap_or(actions.l_fail),
+        dt: a.dt.unwrap_or(base.dt),
+        speed: a.speed.unwrap_or(base.speed),
+        l_fail: a.l_fail.unwrap_or(base.l_fail),
         detection_radius: actions.detection_radius,
-        fov_deg: a.fov,
-        confirm_time: a.confirm,
+        fov_deg: a.fov.unwrap_or(base.fov_deg),
+        confirm_time: a.confirm.unwrap_or(base.confirm_time),
         sight,
-        max_time: a.max_time,
-        ..SimParams::default()
+        max_time: a.max_time.unwrap_or(base.max_time),
+        rejoin: base.rejoin,
     };
     sim.validate().map_err(|m| {
         let flag = match m.split(' ').next().unwrap_or("") {

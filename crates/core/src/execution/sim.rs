@@ -98,7 +98,9 @@ pub struct SimParams {
     /// Mean distance between navigation failures in metres (default: 100, the paper's
     /// l_fail).
     pub l_fail: f64,
-    /// Detection radius r in metres (default: 2).
+    /// Detection radius r in metres (default: 2). Not read from configuration files: `trials`
+    /// uses the planner's r, so that plans and simulation agree.
+    #[serde(skip)]
     pub detection_radius: f64,
     /// How long a person must stay visible to count as found, seconds (default: 3).
     pub confirm_time: f64,
