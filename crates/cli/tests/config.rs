@@ -1,6 +1,8 @@
 //! The configuration file: `config` prints defaults that parse back; `learn` and `trials` read
 //! their sections; command-line flags override the file.
 
+use std::fmt::Write as _;
+
 use person_search_io::model_file::read_model;
 
 use crate::plan::small_world;
@@ -35,7 +37,7 @@ fn learn_and_trials_read_the_file_and_flags_win() {
     let tracks = dir.path().join("tracks.csv");
     let mut csv = String::from("t,track_id,x,y\n");
     for k in 0..60 {
-        csv.push_str(&format!("{}.0,1,15.0,5.0\n", 36_000 + k));
+        let _ = writeln!(csv, "{}.0,1,15.0,5.0", 36_000 + k);
     }
     std::fs::write(&tracks, csv).unwrap();
     let cfg = dir.path().join("c.toml");
