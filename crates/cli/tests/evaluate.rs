@@ -104,6 +104,8 @@ fn evaluate_bad_flags() {
         run(&v)
     };
     assert_clean_failure(&with(&["--starts", "0"]), &["--starts"]);
+    // Absurd sizes are refused before anything is allocated.
+    assert_clean_failure(&with(&["--starts", "1000000000000"]), &["--starts", "1 to"]);
     assert_clean_failure(&with(&["--threads", "0"]), &["--threads"]);
     assert_clean_failure(
         &with(&["--strategies", "psbt,best"]),

@@ -22,6 +22,9 @@ use crate::planner::{Engine, HelpContext, PlannerError, PlannerParams, Strategy}
 use crate::planning::{NO_COMPONENT, PlanningSpace};
 use crate::stats::Summary;
 
+/// The most start poses an evaluation takes.
+pub const MAX_STARTS: usize = 1_000_000;
+
 /// Parameters of an evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EvalParams {
@@ -164,8 +167,11 @@ pub fn evaluate(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<PoseResult>, EvalError> {
     params.validate().map_err(EvalError::Params)?;
-    if eval.starts == 0 {
-        return Err(EvalError::Params("starts = 0 (expected at least 1)".into()));
+    if eval.starts == 0 || eval.starts > MAX_STARTS {
+        return Err(EvalError::Params(format!(
+            "starts = {} (expected 1 to {MAX_STARTS})",
+            eval.starts
+        )));
     }
     if eval.strategies.is_empty() {
         return Err(EvalError::Params("no strategy to evaluate".into()));

@@ -49,7 +49,15 @@ impl Point {
 
 impl std::fmt::Display for Point {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "({:.3}, {:.3})", self.x, self.y)
+        // Millimetres for map-sized values; scientific notation for absurd ones.
+        let c = |v: f64| {
+            if v.abs() < 1e9 {
+                format!("{v:.3}")
+            } else {
+                format!("{v:e}")
+            }
+        };
+        write!(f, "({}, {})", c(self.x), c(self.y))
     }
 }
 

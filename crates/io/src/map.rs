@@ -125,6 +125,10 @@ fn describe(y: &Yaml) -> String {
     match y {
         Yaml::Real(s) => format!("the number {s}"),
         Yaml::Integer(i) => format!("the number {i}"),
+        Yaml::String(s) if s.chars().count() > 60 => {
+            let head: String = s.chars().take(60).collect();
+            format!("the text {head:?}… ({} characters)", s.chars().count())
+        }
         Yaml::String(s) => format!("the text {s:?}"),
         Yaml::Boolean(b) => format!("the boolean {b}"),
         Yaml::Array(a) => format!("a list of {} items", a.len()),

@@ -312,6 +312,13 @@ fn malformed_inputs_give_one_clear_error() {
             message: &["expected a mapping"],
         },
         Bad {
+            // A long non-YAML text (a CSV given by mistake) is quoted only in part.
+            name: "a CSV file",
+            yaml: "t,x,y,yaw 28800,25.525,9.525,1.5708 28800.1,25.525,9.575,1.5708 28800.2,25.525,9.625,1.5708\n",
+            image: None,
+            message: &["expected a mapping", "characters)"],
+        },
+        Bad {
             name: "syntax",
             yaml: "image: [unclosed\n",
             image: None,

@@ -159,8 +159,12 @@ fn mtts_figure(
 pub fn run(a: &EvaluateArgs) -> Result<()> {
     let config = load_config(a.config.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
-    if a.starts == 0 {
-        bail!("--starts 0: expected at least one start pose");
+    if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
+        bail!(
+            "--starts {}: expected 1 to {} start poses",
+            a.starts,
+            person_search_core::evaluate::MAX_STARTS
+        );
     }
     if a.threads == Some(0) {
         bail!("--threads 0: expected at least one thread");

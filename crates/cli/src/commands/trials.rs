@@ -280,8 +280,8 @@ pub struct TrialsDone {
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let config = load_config(a.config.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
-    if a.runs == 0 {
-        bail!("--runs 0: expected at least one run");
+    if a.runs == 0 || a.runs > 1_000_000 {
+        bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
     if a.threads == Some(0) {
         bail!("--threads 0: expected at least one thread");

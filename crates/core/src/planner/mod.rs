@@ -146,6 +146,9 @@ impl Engine {
     }
 }
 
+/// The most places a plan samples (2·3¹⁴ − 1 ≈ 9.6 million candidates).
+pub const MAX_PLACES: usize = 14;
+
 /// Parameters of planning (paper §V defaults), plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -195,9 +198,10 @@ impl PlannerParams {
                 tsp::MAX_EXACT
             ));
         }
-        if self.places > 16 {
+        if self.places > MAX_PLACES {
             return Err(format!(
-                "places = {} (expected at most 16: the candidates grow as 2·3ⁿ)",
+                "places = {} (expected at most {MAX_PLACES}: the candidates grow as 2·3ⁿ, and \
+                 n = 13 already takes seconds)",
                 self.places
             ));
         }
