@@ -273,10 +273,16 @@ impl GridGeometry {
     }
 
     /// The cell containing a world point, or `None` outside the grid.
+    ///
+    /// A point on a cell boundary belongs to the cell above/right of it. Boundaries are nudged
+    /// by 10⁻⁹ cells so that this holds whatever the rounding of a rotated frame: the centres of
+    /// 1 m model cells lie exactly on corners of a 0.1 m map grid with the same origin, and must
+    /// fall into the same map cell in every frame.
     pub fn cell_of(&self, p: Point) -> Option<(usize, usize)> {
+        const NUDGE: f64 = 1e-9;
         let (gx, gy) = self.world_to_grid(p);
-        let i = gx.floor();
-        let j = gy.floor();
+        let i = (gx + NUDGE).floor();
+        let j = (gy + NUDGE).floor();
         if i >= 0.0 && j >= 0.0 && i < self.width as f64 && j < self.height as f64 {
             Some((i as usize, j as usize))
         } else {

@@ -285,3 +285,44 @@ fn plan_all_equals_separate_plans() {
         assert_eq!(plan.order, alone.order, "{s}");
     }
 }
+
+#[test]
+fn rotated_maps_give_the_same_plan_transformed() {
+    // The office and its rate field, and the same two rotated by 30° about a shifted origin
+    // (as a map_server origin [x, y, yaw] does): the plan is the same, in the new frame.
+    let base = office(0.1);
+    let field = rates(13);
+    let yaw = 30f64.to_radians();
+    let origin = [4.0, -7.0, yaw];
+    let g2 = GridGeometry::new(500, 250, 0.1, origin).unwrap();
+    let map2 = OccupancyGrid::from_cells(g2, base.cells().to_vec()).unwrap();
+    let mg2 = GridGeometry::new(50, 25, 1.0, origin).unwrap();
+    let field2 = RateField::new(mg2, field.bin(), field.rates().to_vec());
+    let to_world = |p: Point| g2.grid_to_world(p.x / 0.1, p.y / 0.1);
+    let params = PlannerParams::default();
+    let (s1, s2) = (
+        PlanningSpace::new(&base, 0.3).unwrap(),
+        PlanningSpace::new(&map2, 0.3).unwrap(),
+    );
+    let help = Point::new(12.03, 12.47);
+    let c1 = HelpContext::new(&s1, &field, help, &params).unwrap();
+    let c2 = HelpContext::new(&s2, &field2, to_world(help), &params).unwrap();
+    for s in [Strategy::Psbt, Strategy::Gm, Strategy::Nw] {
+        let a = c1.plan(s, 3).unwrap();
+        let b = c2.plan(s, 3).unwrap();
+        assert_eq!(a.tree, b.tree, "{s}");
+        assert_eq!(a.actions.places.len(), b.actions.places.len());
+        for (p, q) in a.actions.places.iter().zip(&b.actions.places) {
+            assert!(
+                to_world(p.point).distance(q.point) < 1e-6,
+                "{s}: {p:?} vs {q:?}"
+            );
+            assert!((p.distance - q.distance).abs() < 1e-9);
+        }
+        let (x, y) = (scores(&a, &params), scores(&b, &params));
+        assert!(
+            (x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12,
+            "{s}"
+        );
+    }
+}
