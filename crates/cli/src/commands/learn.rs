@@ -38,7 +38,7 @@ pub struct LearnArgs {
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Cell side in metres (default: 1, or the configuration's [model] cell_size).
+    /// Cell side in metres (default: 1, or the configuration's `[model]` `cell_size`).
     #[arg(long)]
     pub cell_size: Option<f64>,
     /// Time bin length in seconds (default: 3600).
@@ -78,7 +78,7 @@ pub struct LearnArgs {
     /// Prior rate β0 in seconds (default: 1).
     #[arg(long)]
     pub prior_beta: Option<f64>,
-    /// Configuration file (TOML): its [model] and [learn] sections give the defaults of the
+    /// Configuration file (TOML): its `[model]` and `[learn]` sections give the defaults of the
     /// options above (`person-search config` prints them).
     #[arg(long)]
     pub config: Option<PathBuf>,

@@ -95,7 +95,7 @@ pub struct TrialsArgs {
     /// planner's l_fail).
     #[arg(long)]
     pub l_fail: Option<f64>,
-    /// Simulation time step in seconds, at most 0.1 (default: 0.1, or [simulation] dt).
+    /// Simulation time step in seconds, at most 0.1 (default: 0.1, or `[simulation]` `dt`).
     #[arg(long)]
     pub dt: Option<f64>,
     /// Longest run in seconds; a tree still running then fails the run (default: 1800).
