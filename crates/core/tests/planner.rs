@@ -326,3 +326,98 @@ fn rotated_maps_give_the_same_plan_transformed() {
         );
     }
 }
+
+#[test]
+fn invariants_on_random_maps_with_an_unreachable_busy_room() {
+    // Random 30 m × 20 m maps at 0.1 m: scattered rectangular obstacles, and a closed room
+    // (no door) in one corner where the rates are highest. No place may be sampled in it.
+    let params = PlannerParams::default();
+    for seed in 0..8u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(500 + seed);
+        let boxes: Vec<(f64, f64, f64, f64)> = (0..12)
+            .map(|_| {
+                let (x, y) = (rng.random_range(8.0..29.0), rng.random_range(1.0..19.0));
+                (
+                    x,
+                    y,
+                    x + rng.random_range(0.3..3.0),
+                    y + rng.random_range(0.3..3.0),
+                )
+            })
+            .collect();
+        let g = GridGeometry::new(300, 200, 0.1, [0.0; 3]).unwrap();
+        let grid = OccupancyGrid::from_fn(g, |c| {
+            let outer = c.x < 0.2 || c.x > 29.8 || c.y < 0.2 || c.y > 19.8;
+            // The closed room: x 0–6, y 14–20, walls 0.2 m thick.
+            let room_wall = (c.x <= 6.0 && (13.9..=14.1).contains(&c.y))
+                || ((5.9..=6.1).contains(&c.x) && c.y >= 14.0);
+            let boxed = boxes
+                .iter()
+                .any(|&(x0, y0, x1, y1)| c.x >= x0 && c.x <= x1 && c.y >= y0 && c.y <= y1);
+            if outer || room_wall || boxed {
+                Occupancy::Occupied
+            } else {
+                Occupancy::Free
+            }
+        });
+        let space = PlanningSpace::new(&grid, 0.3).unwrap();
+        let mg = GridGeometry::new(30, 20, 1.0, [0.0; 3]).unwrap();
+        let in_room = |p: Point| p.x < 6.0 && p.y > 14.0;
+        let field = RateField::new(
+            mg,
+            0,
+            (0..mg.len())
+                .map(|k| {
+                    let c = mg.index_centre(k);
+                    if in_room(c) {
+                        0.05
+                    } else {
+                        0.001 + 0.004 * rng.random::<f64>()
+                    }
+                })
+                .collect(),
+        );
+        let help = free_point_in(&space, &mut rng, |p| !in_room(p) && p.x < 28.0);
+        let ctx = HelpContext::new(&space, &field, help, &params).unwrap();
+        // The room's cells have the highest rates but are not admissible.
+        assert!(!ctx.cells().is_empty());
+        assert!(ctx.cells().iter().all(|c| !in_room(c.point)), "seed {seed}");
+        let all = ctx.plan_all(&Strategy::ALL, seed).unwrap();
+        let (dtmc_w, _) = scores(&all[5], &params);
+        let (psbt_dtmc, psbt_exact) = scores(&all[0], &params);
+        let (_, exact_exact) = scores(&all[1], &params);
+        assert!(psbt_dtmc >= dtmc_w - 1e-12, "seed {seed}");
+        assert!(exact_exact >= psbt_exact - 1e-12, "seed {seed}");
+        for plan in &all {
+            for p in &plan.actions.places[1..] {
+                assert!(
+                    !in_room(p.point),
+                    "seed {seed} {}: place {p:?} in the closed room",
+                    plan.strategy
+                );
+                assert!(space.is_passable_at(p.point));
+            }
+            let n = plan.actions.places.len();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let path = plan.actions.planned_path(i, j);
+                    assert!(path.grid.cells.iter().all(|&c| space.is_passable(c)));
+                }
+            }
+        }
+    }
+}
+
+fn free_point_in(space: &PlanningSpace, rng: &mut ChaCha8Rng, ok: impl Fn(Point) -> bool) -> Point {
+    let g = space.geometry();
+    let (min, max) = g.world_bounds();
+    loop {
+        let p = Point::new(
+            rng.random_range(min.x..max.x),
+            rng.random_range(min.y..max.y),
+        );
+        if space.is_passable_at(p) && ok(p) {
+            return p;
+        }
+    }
+}
