@@ -2,30 +2,13 @@
 //! messages.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
 use person_search_core::model::{Pose, TrackPoint};
 use person_search_io::logs::{write_poses, write_tracks};
 use person_search_io::map::write_map;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_person-search"))
-}
-
-/// Runs the binary; returns (success, stdout, stderr).
-fn run(args: &[&str]) -> (bool, String, String) {
-    let out = bin().args(args).output().unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use crate::util::{run, s, shared_data};
 
 /// A 20 m × 10 m free room; the robot stands at (5.5, 5.5) from 08:00 for 600 s (10 Hz); a
 /// person sits in the cell of (6.5, 5.5) four times for 5 s.
@@ -64,7 +47,7 @@ fn learn_query_info_render() {
     let dir = tempfile::tempdir().unwrap();
     let (map, poses, tracks) = fixture(dir.path());
     let model = dir.path().join("model.json");
-    let (ok, out, err) = run(&[
+    let r = run(&[
         "learn",
         "--map",
         s(&map),
@@ -76,12 +59,12 @@ fn learn_query_info_render() {
         s(&model),
         "--json",
     ]);
-    assert!(ok, "{err}");
-    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let summary: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(summary["stats"]["counted_events"], 4);
     assert_eq!(summary["grid"], serde_json::json!([20, 10]));
     // 600 s observed at 08:00: α = 1 + 4, β = 1 + 600.
-    let (ok, out, err) = run(&[
+    let r = run(&[
         "model",
         "query",
         s(&model),
@@ -90,8 +73,8 @@ fn learn_query_info_render() {
         "--time",
         "08:30",
     ]);
-    assert!(ok, "{err}");
-    let q: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let q: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(
         (q["bin"].as_u64(), q["alpha"].as_f64(), q["beta"].as_f64()),
         (Some(8), Some(5.0), Some(601.0))
@@ -101,22 +84,23 @@ fn learn_query_info_render() {
     assert!((q["variance"].as_f64().unwrap() - 5.0 / 601.0 / 601.0).abs() < 1e-15);
     assert_eq!(q["cell"]["i"], 6);
     // Every bin when none is chosen; bin 9 was never observed.
-    let (ok, out, _) = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
-    assert!(ok);
-    let q: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let q: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(q["bins"].as_array().unwrap().len(), 24);
     assert_eq!(q["bins"][9]["observed"], false);
     assert_eq!(q["bins"][9]["admissible_rate"], 0.0);
-    let (ok, out, _) = run(&["model", "info", s(&model), "--json"]);
-    assert!(ok);
-    let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = run(&["model", "info", s(&model), "--json"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let info: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(info["bins"], 24);
     // 81 cell centres lie within 5 m of a cell centre; one of them (row 10) is off the grid.
     assert_eq!(info["per_bin"][8]["observed_cells"], 80);
-    let (ok, out, _) = run(&["model", "info", s(&model)]);
-    assert!(ok && out.contains("08:00"), "{out}");
+    let r = run(&["model", "info", s(&model)]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(r.stdout.contains("08:00"), "{}", r.stdout);
     let svg = dir.path().join("heat.svg");
-    let (ok, _, err) = run(&[
+    let r = run(&[
         "model",
         "render",
         s(&model),
@@ -127,10 +111,10 @@ fn learn_query_info_render() {
         "--out",
         s(&svg),
     ]);
-    assert!(ok, "{err}");
+    assert_eq!(r.code, Some(0), "{r:?}");
     let a = std::fs::read(&svg).unwrap();
     assert!(a.starts_with(b"<svg"));
-    let (ok, _, _) = run(&[
+    let r = run(&[
         "model",
         "render",
         s(&model),
@@ -139,7 +123,7 @@ fn learn_query_info_render() {
         "--out",
         s(&svg),
     ]);
-    assert!(ok);
+    assert_eq!(r.code, Some(0), "{r:?}");
     assert_eq!(
         std::fs::read(&svg).unwrap(),
         a,
@@ -164,7 +148,8 @@ fn bad_input_gives_one_clear_message() {
             "--out",
             s(&model)
         ])
-        .0
+        .code
+            == Some(0)
     );
     let far = dir.path().join("far.csv");
     std::fs::write(&far, "t,track_id,x,y\n0,1,500,500\n1,1,500,500\n").unwrap();
@@ -267,11 +252,16 @@ fn bad_input_gives_one_clear_message() {
         ),
     ];
     for (k, (args, pieces)) in cases.iter().enumerate() {
-        let (ok, _, err) = run(args);
-        assert!(!ok, "case {k} succeeded");
-        assert_eq!(err.lines().count(), 1, "case {k}: one line: {err}");
+        let r = run(args);
+        assert_ne!(r.code, Some(0), "case {k} succeeded");
+        assert_eq!(
+            r.stderr.lines().count(),
+            1,
+            "case {k}: one line: {}",
+            r.stderr
+        );
         for p in pieces {
-            assert!(err.contains(p), "case {k}: {err:?} lacks {p:?}");
+            assert!(r.stderr.contains(p), "case {k}: {:?} lacks {p:?}", r.stderr);
         }
     }
     assert!(!Path::new("x.json").exists());
@@ -279,26 +269,23 @@ fn bad_input_gives_one_clear_message() {
 
 #[test]
 fn real_eth_import_then_learn() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if !data.is_dir() {
-        eprintln!(
-            "SKIP real_eth_import_then_learn: real data not found at {}",
-            data.display()
-        );
+    let Some(data) = shared_data("real_eth_import_then_learn") else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("eth");
     let scene = data.join("eth_ucy/eth");
-    let (ok, stdout, err) = run(&["import", "eth-ucy", s(&scene), "--out", s(&out)]);
-    assert!(ok, "{err}");
+    let r = run(&["import", "eth-ucy", s(&scene), "--out", s(&out)]);
+    assert_eq!(r.code, Some(0), "{r:?}");
     assert!(
-        stdout.contains("8908 points of 360 pedestrians, t = frame / 15 (inferred"),
-        "{stdout}"
+        r.stdout
+            .contains("8908 points of 360 pedestrians, t = frame / 15 (inferred"),
+        "{}",
+        r.stdout
     );
     let model = dir.path().join("eth.json");
     let map = scene.join("map_world.yaml");
-    let (ok, _, err) = run(&[
+    let r = run(&[
         "learn",
         "--map",
         s(&map),
@@ -308,13 +295,13 @@ fn real_eth_import_then_learn() {
         "--out",
         s(&model),
     ]);
-    assert!(ok, "{err}");
-    let (ok, stdout, _) = run(&["model", "info", s(&model), "--json"]);
-    assert!(ok);
-    let info: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let r = run(&["model", "info", s(&model), "--json"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let info: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(info["per_bin"][0]["observed_cells"], 538);
     let atc = data.join("atc_copa_map");
-    let (ok, stdout, err) = run(&[
+    let r = run(&[
         "import",
         "atc-grid",
         s(&atc.join("grid_atc_50cm_60min_train_xy.csv")),
@@ -323,9 +310,11 @@ fn real_eth_import_then_learn() {
         "--out",
         s(&dir.path().join("atc")),
     ]);
-    assert!(ok, "{err}");
+    assert_eq!(r.code, Some(0), "{r:?}");
     assert!(
-        stdout.contains("76456 rows, 280 x 120 cells of 0.5 m, 120 hourly bins"),
-        "{stdout}"
+        r.stdout
+            .contains("76456 rows, 280 x 120 cells of 0.5 m, 120 hourly bins"),
+        "{}",
+        r.stdout
     );
 }

@@ -19,11 +19,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::btcpp::{btcpp_available, compare_with_btcpp, status_name};
 use crate::plan::small_world;
-use crate::util::{assert_clean_failure, run, shared_data, small_floor, small_rates};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use crate::util::{assert_clean_failure, run, s, shared_data, small_floor, small_rates};
 
 /// Reads runs.csv as (header, rows of fields).
 fn read_runs(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {

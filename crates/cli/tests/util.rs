@@ -48,9 +48,16 @@ pub fn assert_clean_failure(r: &Run, parts: &[&str]) {
     assert_ne!(r.code, Some(0), "expected failure, got success: {r:?}");
     assert!(r.code.is_some(), "killed by a signal: {r:?}");
     assert!(!r.stderr.contains("panicked"), "panic: {}", r.stderr);
+    let errors = r.stderr.lines().filter(|l| l.starts_with("error:")).count();
+    assert_eq!(errors, 1, "expected one `error:` line: {}", r.stderr);
     for p in parts {
         assert!(r.stderr.contains(p), "stderr lacks {p:?}: {}", r.stderr);
     }
+}
+
+/// A path as the `&str` an argument list takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("test paths are UTF-8")
 }
 
 /// The io crate's hand-made fixtures.
