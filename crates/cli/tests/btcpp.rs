@@ -11,6 +11,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::Command;
 
+use person_search_core::execution::scripted::Script;
 use person_search_core::grid::Point;
 use person_search_core::model::RateField;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
@@ -18,7 +19,7 @@ use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::{Executor, ScriptedLeaf, Status, Trace};
 use person_search_io::bt_xml::{XmlNode, from_plan, read_tree, write_tree};
 use person_search_sbt::Tree;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::util::{small_floor, small_rates};
@@ -132,16 +133,7 @@ fn exported_trees_tick_the_same_in_behaviortree_cpp() {
                 std::fs::write(&path, &bytes).unwrap();
                 let scripts: Vec<(String, Vec<Status>)> = names
                     .iter()
-                    .map(|n| {
-                        let running = rng.random_range(0..4);
-                        let mut v = vec![Status::Running; running];
-                        v.push(if rng.random::<f64>() < 0.35 {
-                            Status::Success
-                        } else {
-                            Status::Failure
-                        });
-                        (n.clone(), v)
-                    })
+                    .map(|n| (n.clone(), Script::random(&mut rng, 0.35).statuses()))
                     .collect();
                 let mut ex = Executor::new(to_scripted(&xml, &scripts));
                 let mut trace = Trace::new();

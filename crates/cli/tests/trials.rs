@@ -11,10 +11,10 @@ use person_search_core::execution::scripted::{Script, ScriptedRobot, traced};
 use person_search_core::grid::Point;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
-use person_search_core::runtime::{Executor, Status};
+use person_search_core::runtime::Executor;
 use person_search_io::bt_xml::{from_plan, write_tree};
 use person_search_sbt::Tree;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::btcpp::{btcpp_available, compare_with_btcpp, status_name};
@@ -606,15 +606,7 @@ fn executable_trees_tick_like_behaviortree_cpp() {
             for _ in 0..5 {
                 let scripts: Vec<(String, LeafKind, Script)> = names
                     .iter()
-                    .map(|(n, kind)| {
-                        let running = rng.random_range(0..4);
-                        let outcome = if rng.random::<f64>() < 0.35 {
-                            Status::Success
-                        } else {
-                            Status::Failure
-                        };
-                        (n.clone(), *kind, Script { running, outcome })
-                    })
+                    .map(|(n, kind)| (n.clone(), *kind, Script::random(&mut rng, 0.35)))
                     .collect();
                 let script_of = |name: &str| {
                     scripts

@@ -23,7 +23,7 @@ use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::{Executor, ScriptedLeaf, Status, Trace};
 use person_search_core::world::PathCache;
 use person_search_sbt::{Engine, TimeGrid, Tree, analyze};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// A 20 m × 10 m floor at 0.1 m: outer walls and a wall at x = 10 with a door at y 4–5.5.
@@ -107,15 +107,7 @@ fn leaves_on_a_scripted_robot_tick_like_scripted_leaves() {
             for _ in 0..8 {
                 let scripts: Vec<(String, LeafKind, Script)> = names
                     .iter()
-                    .map(|(n, k)| {
-                        let running = rng.random_range(0..4);
-                        let outcome = if rng.random::<f64>() < 0.35 {
-                            Status::Success
-                        } else {
-                            Status::Failure
-                        };
-                        (n.clone(), *k, Script { running, outcome })
-                    })
+                    .map(|(n, k)| (n.clone(), *k, Script::random(&mut rng, 0.35)))
                     .collect();
                 let script_of = |name: &str| {
                     scripts

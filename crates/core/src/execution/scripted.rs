@@ -15,6 +15,8 @@
 
 use std::collections::BTreeMap;
 
+use rand::{Rng, RngExt};
+
 use super::leaves::{LeafKind, SearchLeaf};
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
 use crate::runtime::{Status, TickLeaf, Trace};
@@ -29,6 +31,18 @@ pub struct Script {
 }
 
 impl Script {
+    /// A random script, as the conformance tests draw them: 0 to 3 RUNNING ticks, then SUCCESS
+    /// with probability `p_success`, FAILURE otherwise.
+    pub fn random<R: Rng + ?Sized>(rng: &mut R, p_success: f64) -> Self {
+        let running = rng.random_range(0..4);
+        let outcome = if rng.random::<f64>() < p_success {
+            Status::Success
+        } else {
+            Status::Failure
+        };
+        Self { running, outcome }
+    }
+
     /// The script as the list of statuses a [`crate::runtime::ScriptedLeaf`] replays.
     pub fn statuses(&self) -> Vec<Status> {
         let mut v = vec![Status::Running; self.running as usize];
