@@ -442,6 +442,18 @@ impl OccupancyGrid {
             .map_or(Occupancy::Unknown, |k| self.cells[k])
     }
 
+    /// One 8-bit pixel per cell, `shade` of its state, in image order (first row at the top,
+    /// as PGM and PNG store it).
+    pub fn image_pixels(&self, shade: impl Fn(Occupancy) -> u8) -> Vec<u8> {
+        let w = self.geometry.width();
+        self.cells
+            .chunks_exact(w)
+            .rev()
+            .flatten()
+            .map(|&c| shade(c))
+            .collect()
+    }
+
     /// Counts of free, occupied and unknown cells.
     pub fn counts(&self) -> OccupancyCounts {
         let mut c = OccupancyCounts::default();
@@ -598,6 +610,27 @@ fn dt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 )]
 mod tests {
     use super::*;
+
+    #[test]
+    fn image_pixels_put_the_top_row_first() {
+        let g = GridGeometry::new(3, 2, 1.0, [0.0; 3]).unwrap();
+        // Row 0 (bottom): free, occupied, unknown; row 1 (top): all free but the last.
+        let cells = [
+            Occupancy::Free,
+            Occupancy::Occupied,
+            Occupancy::Unknown,
+            Occupancy::Free,
+            Occupancy::Free,
+            Occupancy::Occupied,
+        ];
+        let grid = OccupancyGrid::from_cells(g, cells.to_vec()).unwrap();
+        let px = grid.image_pixels(|c| match c {
+            Occupancy::Free => 1,
+            Occupancy::Occupied => 2,
+            Occupancy::Unknown => 3,
+        });
+        assert_eq!(px, [1, 1, 2, 1, 2, 3]);
+    }
 
     fn close(a: Point, b: Point) -> bool {
         a.distance(b) < 1e-9

@@ -417,17 +417,11 @@ fn threshold(meta: &MapMeta, occ: f64) -> (Occupancy, i8) {
 pub fn write_map(dir: &Path, stem: &str, grid: &OccupancyGrid) -> std::io::Result<PathBuf> {
     let g = grid.geometry();
     let (w, h) = (g.width(), g.height());
-    let mut grey = vec![205u8; w * h];
-    for row in 0..h {
-        let j = h - 1 - row;
-        for i in 0..w {
-            grey[row * w + i] = match grid.get(i, j) {
-                Occupancy::Free => 254,
-                Occupancy::Occupied => 0,
-                Occupancy::Unknown => 205,
-            };
-        }
-    }
+    let grey = grid.image_pixels(|c| match c {
+        Occupancy::Free => 254,
+        Occupancy::Occupied => 0,
+        Occupancy::Unknown => 205,
+    });
     let pgm_name = format!("{stem}.pgm");
     write_atomic(&dir.join(&pgm_name), &image::encode_pgm(w, h, &grey))?;
     let [ox, oy, yaw] = g.origin();

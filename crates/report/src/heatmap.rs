@@ -103,17 +103,11 @@ fn fmt6(v: f64) -> String {
 pub fn map_png(map: &OccupancyGrid) -> Vec<u8> {
     let g = map.geometry();
     let (w, h) = (g.width(), g.height());
-    let mut grey = vec![0u8; w * h];
-    for row in 0..h {
-        let j = h - 1 - row;
-        for i in 0..w {
-            grey[row * w + i] = match map.get(i, j) {
-                Occupancy::Free => 255,
-                Occupancy::Occupied => 60,
-                Occupancy::Unknown => 200,
-            };
-        }
-    }
+    let grey = map.image_pixels(|c| match c {
+        Occupancy::Free => 255,
+        Occupancy::Occupied => 60,
+        Occupancy::Unknown => 200,
+    });
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
