@@ -8,8 +8,6 @@
 //! Poses are independent and run in parallel; pose i plans with a seed derived from
 //! (seed, i), so the results never depend on the number of threads.
 
-use std::time::Instant;
-
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -18,7 +16,7 @@ use thiserror::Error;
 
 use crate::grid::Point;
 use crate::model::RateField;
-use crate::planner::{Engine, HelpContext, PlannerError, PlannerParams, Strategy};
+use crate::planner::{HelpContext, PlannerError, PlannerParams, Strategy};
 use crate::planning::{NO_COMPONENT, PlanningSpace};
 use crate::stats::Summary;
 
@@ -103,6 +101,17 @@ pub struct StrategyResult {
     pub waits: usize,
     /// Wall-clock planning time in milliseconds (the only value that is not deterministic).
     pub plan_ms: f64,
+}
+
+impl StrategyResult {
+    /// p_s at report time `t` (an index): the engine's value, or the exact one.
+    pub fn p_at(&self, t: usize, exact: bool) -> f64 {
+        if exact {
+            self.exact_p_success[t]
+        } else {
+            self.p_success[t]
+        }
+    }
 }
 
 /// All strategies' results from one pose.
@@ -216,9 +225,7 @@ fn evaluate_pose(
         point,
         source,
     };
-    let t0 = Instant::now();
     let ctx = HelpContext::new(space, rates, point, params).map_err(plan_err)?;
-    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
     let plans = ctx
         .plan_all(&eval.strategies, pose_seed(eval.seed, index))
         .map_err(plan_err)?;
@@ -230,18 +237,7 @@ fn evaluate_pose(
             strategy: s,
             message: e.to_string(),
         };
-        let engine = match s.engine() {
-            Engine::Dtmc => person_search_sbt::Engine::Dtmc,
-            Engine::Schedule => person_search_sbt::Engine::Schedule,
-        };
-        let exact = plan
-            .analyse(person_search_sbt::Engine::Schedule)
-            .map_err(err)?;
-        let pred = if engine == person_search_sbt::Engine::Schedule {
-            exact.clone()
-        } else {
-            plan.analyse(engine).map_err(err)?
-        };
+        let (pred, exact) = plan.predictions().map_err(err)?;
         let at = |a: &person_search_sbt::Analysis| -> Vec<f64> {
             eval.times
                 .iter()
@@ -263,7 +259,7 @@ fn evaluate_pose(
                 .iter()
                 .filter(|st| matches!(st, crate::planner::Step::Wait { .. }))
                 .count(),
-            plan_ms: setup_ms + plan.timings.total - plan.timings.setup,
+            plan_ms: plan.timings.total,
         });
     }
     Ok(PoseResult {
@@ -334,25 +330,14 @@ pub fn summarize(results: &[PoseResult], eval: &EvalParams) -> EvalSummary {
     for (k, &s) in eval.strategies.iter().enumerate() {
         let per_time = |exact: bool| -> Vec<Summary> {
             (0..eval.times.len())
-                .filter_map(|t| {
-                    Summary::of(&column(k, &|r| {
-                        if exact {
-                            r.exact_p_success[t]
-                        } else {
-                            r.p_success[t]
-                        }
-                    }))
-                })
+                .filter_map(|t| Summary::of(&column(k, &|r| r.p_at(t, exact))))
                 .collect()
         };
         let finite =
             |v: Vec<f64>| -> Vec<f64> { v.into_iter().filter(|x| x.is_finite()).collect() };
         strategies.push(StrategySummary {
             strategy: s,
-            engine: match s.engine() {
-                Engine::Dtmc => "dtmc",
-                Engine::Schedule => "schedule",
-            },
+            engine: s.engine().id(),
             p_success: per_time(false),
             exact_p_success: per_time(true),
             mtts: Summary::of(&finite(column(k, &|r| r.mtts.unwrap_or(f64::NAN)))),
@@ -363,51 +348,35 @@ pub fn summarize(results: &[PoseResult], eval: &EvalParams) -> EvalSummary {
     if let Some(ps) = eval.strategies.iter().position(|&s| s == Strategy::Psbt) {
         let w = eval.strategies.iter().position(|&s| s == Strategy::W);
         for (t_idx, &t) in eval.times.iter().enumerate() {
-            let mean_of = |k: usize, exact: bool| -> f64 {
-                let v = column(k, &|r| {
-                    if exact {
-                        r.exact_p_success[t_idx]
-                    } else {
-                        r.p_success[t_idx]
-                    }
-                });
-                v.iter().sum::<f64>() / v.len().max(1) as f64
+            let p = |k: usize, exact: bool| column(k, &|r| r.p_at(t_idx, exact));
+            let means = |exact: bool| -> Vec<f64> {
+                (0..eval.strategies.len())
+                    .map(|k| p(k, exact).iter().sum::<f64>() / results.len().max(1) as f64)
+                    .collect()
             };
-            let best = |exact: bool| {
+            let (means, exact_means) = (means(false), means(true));
+            let best = |means: &[f64]| {
                 (0..eval.strategies.len())
                     .filter(|&k| k != ps && eval.strategies[k] != Strategy::PsbtExact)
-                    .max_by(|&a, &b| mean_of(a, exact).total_cmp(&mean_of(b, exact)))
+                    .max_by(|&a, &b| means[a].total_cmp(&means[b]))
             };
-            let (Some(b), Some(be)) = (best(false), best(true)) else {
+            let (Some(b), Some(be)) = (best(&means), best(&exact_means)) else {
                 continue;
             };
             let diff = |k: usize, exact: bool| -> f64 {
-                let a = column(ps, &|r| {
-                    if exact {
-                        r.exact_p_success[t_idx]
-                    } else {
-                        r.p_success[t_idx]
-                    }
-                });
-                let c = column(k, &|r| {
-                    if exact {
-                        r.exact_p_success[t_idx]
-                    } else {
-                        r.p_success[t_idx]
-                    }
-                });
+                let (a, c) = (p(ps, exact), p(k, exact));
                 a.iter().zip(&c).map(|(x, y)| x - y).sum::<f64>() / a.len().max(1) as f64
             };
             let med = |k: usize| {
                 Summary::of(&column(k, &|r| r.p_success[t_idx])).map_or(f64::NAN, |s| s.median)
             };
-            let other_mean = mean_of(b, false);
+            let (other_mean, mean_difference) = (means[b], diff(b, false));
             comparisons.push(Comparison {
                 t,
                 best_other: eval.strategies[b],
-                mean_difference: diff(b, false),
+                mean_difference,
                 relative_percent: if other_mean > 0.0 {
-                    100.0 * diff(b, false) / other_mean
+                    100.0 * mean_difference / other_mean
                 } else {
                     f64::NAN
                 },

@@ -39,10 +39,7 @@ pub fn results_csv(results: &[PoseResult], eval: &EvalParams) -> String {
     s.push_str(",steps,waits,plan_ms\n");
     for r in results {
         for sr in &r.strategies {
-            let engine = match sr.strategy.engine() {
-                person_search_core::planner::Engine::Dtmc => "dtmc",
-                person_search_core::planner::Engine::Schedule => "schedule",
-            };
+            let engine = sr.strategy.engine().id();
             let _ = write!(
                 s,
                 "{},{},{},{},{engine}",

@@ -299,10 +299,7 @@ pub fn table_json(
                 p_success: r.p_success,
                 t_r: r.t_r,
                 model: ModelJson {
-                    engine: match r.strategy.engine() {
-                        person_search_core::planner::Engine::Dtmc => "dtmc",
-                        person_search_core::planner::Engine::Schedule => "schedule",
-                    },
+                    engine: r.strategy.engine().id(),
                     mu_r_inv: r.mu_r_inv,
                     p_s_t_max: r.p_s_tmax,
                 },

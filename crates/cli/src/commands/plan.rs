@@ -172,14 +172,8 @@ impl PlanFiles {
     /// Renders the files of `plan` made in `world` with `config`; `inputs` is the provenance
     /// written into plan.json.
     pub fn render(plan: &Plan, world: &World, config: &Config, inputs: InputsJson) -> Result<Self> {
-        let engine = match plan.strategy.engine() {
-            person_search_core::planner::Engine::Dtmc => Engine::Dtmc,
-            person_search_core::planner::Engine::Schedule => Engine::Schedule,
-        };
-        let prediction = plan.analyse(engine).context("analysing the chosen tree")?;
-        let exact = plan
-            .analyse(Engine::Schedule)
-            .context("analysing the chosen tree exactly")?;
+        let (prediction, exact) = plan.predictions().context("analysing the chosen tree")?;
+        let engine = Engine::from(plan.strategy.engine());
         let p_tmax = prediction.curves.final_success();
         let headline = (
             p_tmax,

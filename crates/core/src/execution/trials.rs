@@ -447,13 +447,6 @@ fn start_of(
     (t0, bin)
 }
 
-fn sbt_engine(e: crate::planner::Engine) -> person_search_sbt::Engine {
-    match e {
-        crate::planner::Engine::Dtmc => person_search_sbt::Engine::Dtmc,
-        crate::planner::Engine::Schedule => person_search_sbt::Engine::Schedule,
-    }
-}
-
 /// Runs the trials; `progress(done, total)` is called after each run of all strategies at one
 /// start time (from the worker threads).
 ///
@@ -609,15 +602,7 @@ fn run_job(
             strategy,
             message: e.to_string(),
         };
-        let own = plan
-            .analyse(sbt_engine(strategy.engine()))
-            .map_err(analysis_error)?;
-        let exact = if strategy.engine() == crate::planner::Engine::Schedule {
-            own.clone()
-        } else {
-            plan.analyse(person_search_sbt::Engine::Schedule)
-                .map_err(analysis_error)?
-        };
+        let (own, exact) = plan.predictions().map_err(analysis_error)?;
         let robot_seed = mix_seed(params.seed, &[STREAM_ROBOT, labels[0], labels[1], k as u64]);
         let outcome = run_plan(
             plan,

@@ -9,8 +9,8 @@ use person_search_sbt::{
 
 use crate::actions::{ActionParams, StepLaw, Tuple};
 
+use super::Plan;
 use super::candidates::ChildSpec;
-use super::{Plan, SearchTree};
 
 /// The SBT tuple of an action tuple.
 ///
@@ -75,18 +75,20 @@ impl Plan {
         analyze(&self.flat()?, &grid, engine)
     }
 
-    /// Analyses another tree over the plan's places and actions.
+    /// The strategy's own prediction (its engine) and the exact one (`schedule`); one analysis
+    /// when the strategy's engine is the exact one.
     ///
     /// # Errors
-    /// [`SbtError`] from the engine's post-checks.
-    pub fn analyse_tree(&self, tree: &SearchTree, engine: Engine) -> Result<Prediction, SbtError> {
+    /// [`SbtError`] from the engines' post-checks.
+    pub fn predictions(&self) -> Result<(Prediction, Prediction), SbtError> {
         let p = self.actions.params();
         let grid = TimeGrid::new(p.t_max, p.dt)?;
-        let specs: Vec<ChildSpec> = tree
-            .steps
-            .iter()
-            .map(|&s| self.actions.child_spec(s))
-            .collect();
-        analyze(&routed_flat(&specs, p)?, &grid, engine)
+        let flat = self.flat()?;
+        let exact = analyze(&flat, &grid, Engine::Schedule)?;
+        let own = match self.strategy.engine().into() {
+            Engine::Schedule => exact.clone(),
+            engine => analyze(&flat, &grid, engine)?,
+        };
+        Ok((own, exact))
     }
 }

@@ -146,6 +146,15 @@ impl Engine {
     }
 }
 
+impl From<Engine> for person_search_sbt::Engine {
+    fn from(e: Engine) -> Self {
+        match e {
+            Engine::Dtmc => person_search_sbt::Engine::Dtmc,
+            Engine::Schedule => person_search_sbt::Engine::Schedule,
+        }
+    }
+}
+
 /// The most places a plan samples (2·3¹⁴ − 1 ≈ 9.6 million candidates).
 pub const MAX_PLACES: usize = 14;
 
