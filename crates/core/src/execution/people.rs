@@ -23,7 +23,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::mix_seed;
 use crate::grid::{GridGeometry, Point};
-use crate::model::{PeopleModel, RateField, TrackPoint};
+use crate::model::{PeopleModel, RateField, TimeBins, TrackPoint};
 use crate::world::{PathCache, Person, TruthSampler};
 
 /// Default dwell time of a model person, seconds: a model event is a track segment, which
@@ -64,8 +64,7 @@ impl People {
 #[derive(Debug, Clone)]
 pub struct ModelPeople {
     geometry: GridGeometry,
-    bin_length: f64,
-    period: f64,
+    bins_of_day: TimeBins,
     dwell: f64,
     /// Per bin: (cell, cumulative rate) of the positive cells, in flat order.
     bins: Vec<Vec<(usize, f64)>>,
@@ -102,8 +101,7 @@ impl ModelPeople {
             .collect();
         Self {
             geometry: *model.geometry(),
-            bin_length: model.bins().bin_length(),
-            period: model.bins().period(),
+            bins_of_day: *model.bins(),
             dwell,
             bins,
             free,
@@ -121,15 +119,7 @@ impl ModelPeople {
     }
 
     fn bin_index(&self, t: f64) -> usize {
-        let s = t.rem_euclid(self.period);
-        ((s / self.bin_length).floor().max(0.0) as usize).min(self.bins.len() - 1)
-    }
-
-    /// End of the bin containing `t` (absolute time).
-    fn bin_end(&self, t: f64) -> f64 {
-        let day = (t / self.period).floor() * self.period;
-        let k = self.bin_index(t) as f64;
-        (day + (k + 1.0) * self.bin_length).min(day + self.period)
+        self.bins_of_day.bin_of(t)
     }
 
     fn place(&self, cell: usize, rng: &mut ChaCha8Rng) -> Point {
@@ -442,11 +432,11 @@ impl<'a> Crowd<'a> {
     /// rate per bin), or `None` when no bin of the period has anyone.
     fn draw_after(m: &ModelPeople, mut t: f64, rng: &mut ChaCha8Rng) -> Option<(f64, usize)> {
         // At most one period of empty bins is skipped.
-        let give_up = t + m.period + m.bin_length;
+        let give_up = t + m.bins_of_day.period() + m.bins_of_day.bin_length();
         loop {
             let bin = &m.bins[m.bin_index(t)];
             let total = bin.last().map_or(0.0, |&(_, c)| c);
-            let end = m.bin_end(t);
+            let end = m.bins_of_day.next_boundary(t);
             if total > 0.0 {
                 let gap = -(1.0 - rng.random::<f64>()).ln() / total;
                 if t + gap < end {
@@ -553,5 +543,35 @@ impl<'a> Crowd<'a> {
     /// Number of people currently active.
     pub fn active(&self) -> usize {
         self.active.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ModelParams;
+
+    #[test]
+    fn model_draws_cross_bins_whose_length_is_not_whole_seconds() {
+        // With 100.1 s bins, rounding used to put a bin's end at the current time, and the
+        // draw never moved on (a hang). Every bin is busy here, so draws keep coming.
+        let params = ModelParams {
+            bin_length: 100.1,
+            ..ModelParams::default()
+        };
+        let g = GridGeometry::new(4, 4, 1.0, [0.0; 3]).unwrap();
+        let mut model = PeopleModel::new(g, &params).unwrap();
+        for bin in 0..model.bins().count() {
+            model.observe(5, bin, 1000.0, 10.0);
+        }
+        let people = ModelPeople::new(&model, 20.0, None);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut t = 0.0;
+        for _ in 0..5_000 {
+            let (next, cell) = Crowd::draw_after(&people, t, &mut rng).unwrap();
+            assert!(next > t && cell == 5, "{t} -> {next} in cell {cell}");
+            t = next;
+        }
+        assert!(t > 20.0 * 100.1, "the draws crossed many bins (t = {t})");
     }
 }

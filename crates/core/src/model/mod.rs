@@ -283,6 +283,30 @@ impl TimeBins {
     pub fn bin_end(&self, k: usize) -> f64 {
         ((k + 1) as f64 * self.bin_length).min(self.period)
     }
+
+    /// The first bin boundary strictly after `t` (absolute seconds): the end of `t`'s bin, or,
+    /// when rounding puts that end at or before `t` (a bin length that is not a whole number of
+    /// seconds), the end of a later bin. `t.next_up()` when no boundary is representable after a
+    /// huge `t`; infinity for a non-finite `t`.
+    pub fn next_boundary(&self, t: f64) -> f64 {
+        if !t.is_finite() {
+            return f64::INFINITY;
+        }
+        let mut day = (t / self.period).floor();
+        let mut k = self.bin_of(t);
+        for _ in 0..=self.count + 1 {
+            let end = day * self.period + self.bin_end(k);
+            if end > t {
+                return end;
+            }
+            k += 1;
+            if k == self.count {
+                k = 0;
+                day += 1.0;
+            }
+        }
+        t.next_up()
+    }
 }
 
 /// One (cell, bin) posterior and what follows from it.
@@ -665,6 +689,35 @@ mod tests {
         assert!(TimeBins::new(0.0, 10.0).is_err());
         assert!(TimeBins::new(20.0, 10.0).is_err());
         assert!(TimeBins::new(f64::NAN, 10.0).is_err());
+    }
+
+    #[test]
+    fn next_boundary_always_moves_forward() {
+        let b = TimeBins::new(3600.0, 86_400.0).unwrap();
+        assert_eq!(b.next_boundary(0.0), 3600.0);
+        assert_eq!(b.next_boundary(3599.5), 3600.0);
+        assert_eq!(b.next_boundary(3600.0), 7200.0);
+        assert_eq!(b.next_boundary(86_399.0), 86_400.0);
+        assert_eq!(b.next_boundary(-1.0), 0.0);
+        assert_eq!(b.next_boundary(f64::NAN), f64::INFINITY);
+        // Bin lengths that are not whole seconds: walking from boundary to boundary never
+        // stalls, and every step is at most one bin long.
+        for (len, period) in [
+            (100.1, 86_400.0),
+            (86_400.0 / 7.0, 86_400.0),
+            (1000.0 / 3.0, 1000.0),
+        ] {
+            let bins = TimeBins::new(len, period).unwrap();
+            let mut t = 0.0;
+            for _ in 0..10_000 {
+                let next = bins.next_boundary(t);
+                assert!(
+                    next > t && next - t <= len * (1.0 + 1e-9),
+                    "{len}: {t} -> {next}"
+                );
+                t = next;
+            }
+        }
     }
 
     #[test]

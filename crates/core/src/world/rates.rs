@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::people::{PathCache, Person, TruthSampler};
 use super::rng::{STREAM_RATES, sub_seed};
 use crate::grid::Point;
+use crate::model::TimeBins;
 
 /// How the expected rates are estimated.
 #[derive(Debug, Clone, PartialEq)]
@@ -140,6 +141,7 @@ fn round4(x: f64) -> f64 {
 
 struct Accumulator<'a> {
     r: &'a TruthRates,
+    bins: TimeBins,
     events: Vec<Vec<f64>>,
     occupancy: Vec<Vec<f64>>,
 }
@@ -151,7 +153,7 @@ impl Accumulator<'_> {
 
     fn event(&mut self, t: f64, p: Point) {
         if let Some(c) = self.cell(p) {
-            let b = self.r.bin_of(t);
+            let b = self.bins.bin_of(t);
             self.events[b][c] += 1.0;
         }
     }
@@ -159,9 +161,8 @@ impl Accumulator<'_> {
     fn presence(&mut self, p: Point, mut t0: f64, t1: f64) {
         let Some(c) = self.cell(p) else { return };
         while t0 < t1 {
-            let b = self.r.bin_of(t0);
-            let bin_end = (t0 / self.r.bin_length).floor() * self.r.bin_length + self.r.bin_length;
-            let e = t1.min(bin_end.max(t0 + 1e-9));
+            let b = self.bins.bin_of(t0);
+            let e = t1.min(self.bins.next_boundary(t0));
             self.occupancy[b][c] += e - t0;
             t0 = e;
         }
@@ -258,6 +259,7 @@ impl TruthSampler {
             occupancy: vec![vec![0.0; cells]; bins],
         };
         let mut acc = Accumulator {
+            bins: TimeBins::new(params.bin_length, period).expect("checked above"),
             events: vec![vec![0.0; cells]; bins],
             occupancy: vec![vec![0.0; cells]; bins],
             r: &rates,
