@@ -20,6 +20,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::grid::Point;
+use crate::model::FoundField;
 
 /// What the actions need from a people model: the summed rate (people events per second) of the
 /// admissible cells whose centre lies within `radius` of a point. Unobserved cells count 0.
@@ -62,6 +63,9 @@ pub struct ActionParams {
     /// Look-ahead time t_max in seconds (default: 200); also the timeout of a wait where no one
     /// is expected (μ_w = 0).
     pub t_max: f64,
+    /// On the found-person layer, a wait's timeout is at least the confirmation time τ plus
+    /// this many seconds (default: 1), so that a person who is there can be confirmed.
+    pub wait_margin: f64,
 }
 
 impl Default for ActionParams {
@@ -73,6 +77,7 @@ impl Default for ActionParams {
             l_fail: 100.0,
             speed: 0.5,
             t_max: 200.0,
+            wait_margin: 1.0,
         }
     }
 }
@@ -95,6 +100,12 @@ impl ActionParams {
         pos("l_fail", self.l_fail)?;
         pos("speed", self.speed)?;
         pos("t_max", self.t_max)?;
+        if !(self.wait_margin.is_finite() && self.wait_margin >= 0.0) {
+            return Err(format!(
+                "wait_margin = {} (expected a number of seconds >= 0)",
+                self.wait_margin
+            ));
+        }
         let min_conf = 1.0 - (-1.0f64).exp();
         if !(self.confidence > min_conf && self.confidence < 1.0) {
             return Err(format!(
@@ -175,6 +186,19 @@ pub struct WaitAction {
     pub timeout: f64,
     /// Path distance from the place back to the help location, in metres.
     pub return_distance: f64,
+    /// Seconds after arrival before anyone can be found: the confirmation time τ on the
+    /// found-person layer, 0 on the occurrence layer (the paper's wait).
+    #[serde(default)]
+    pub delay: f64,
+    /// Chance that someone findable is already there on arrival (found at `delay`); 0 on the
+    /// occurrence layer.
+    #[serde(default)]
+    pub present: f64,
+    /// Shape α of the Gamma posterior of the rate (the posterior predictive is a Gamma mixture
+    /// of exponentials, survival (1 + μ_w·u/α)^−α); `None` for a rate taken as known (the
+    /// paper's exponential).
+    #[serde(default)]
+    pub shape: Option<f64>,
 }
 
 impl WaitAction {
@@ -198,11 +222,107 @@ impl WaitAction {
             mu_w,
             timeout,
             return_distance,
+            delay: 0.0,
+            present: 0.0,
+            shape: None,
         }
     }
 
-    /// The paper's tuple (p′, 1 − p′, μ_w, 1/T′), or (0, 1, –, 1/t_max) when μ_w = 0.
+    /// The wait at `at` on the found-person layer (`docs/found-model.md`): nobody is found
+    /// before τ; someone already there is found at τ with probability p0; after τ arrivals
+    /// come at the posterior predictive of the cell's rate. The timeout T′ is the time by which
+    /// someone is found with probability p′ (at least τ + `wait_margin`, at most 2·t_max);
+    /// an unobserved cell expects nobody and waits t_max.
+    pub fn found(
+        place: usize,
+        at: Point,
+        field: &FoundField,
+        params: &ActionParams,
+        return_distance: f64,
+    ) -> Self {
+        let tau = field.confirm_time();
+        let mut w = Self {
+            place,
+            at,
+            mu_w: 0.0,
+            timeout: params.t_max,
+            return_distance,
+            delay: tau,
+            present: 0.0,
+            shape: None,
+        };
+        let Some(f) = field.wait_at(at) else {
+            return w;
+        };
+        w.mu_w = f.rate();
+        w.present = f.present.clamp(0.0, 1.0);
+        w.shape = Some(f.alpha);
+        let target = 1.0 - params.confidence;
+        let floor = tau + params.wait_margin;
+        let cap = (2.0 * params.t_max).max(floor);
+        let rest = 1.0 - w.present;
+        w.timeout = if rest <= target {
+            floor
+        } else if w.mu_w > 0.0 {
+            // G(u) = rest⁻¹·target with G(u) = (1 + μu/α)^−α.
+            let y = target / rest;
+            let u = f.alpha / w.mu_w * (y.powf(-1.0 / f.alpha) - 1.0);
+            (tau + u).clamp(floor, cap)
+        } else {
+            floor
+        };
+        w
+    }
+
+    /// Probability that nobody has been found `t` seconds after the wait started (ignoring
+    /// the timeout): 1 before the delay, then (1 − p0)·G(t − delay).
+    pub fn survival(&self, t: f64) -> f64 {
+        if t < self.delay {
+            return 1.0;
+        }
+        let u = t - self.delay;
+        let g = match self.shape {
+            None => (-self.mu_w * u).exp(),
+            Some(alpha) => (1.0 + self.mu_w * u / alpha).powf(-alpha),
+        };
+        (1.0 - self.present) * g
+    }
+
+    /// Whether this wait is the paper's (occurrence layer: no delay, no one already there,
+    /// a known rate).
+    fn is_paper(&self) -> bool {
+        self.delay == 0.0 && self.present == 0.0 && self.shape.is_none()
+    }
+
+    /// The tuple: the paper's (p′, 1 − p′, μ_w, 1/T′) (or (0, 1, –, 1/t_max) when μ_w = 0) on
+    /// the occurrence layer; on the found-person layer (p, 1 − p, 1/E[T | found], 1/T′) with
+    /// p the probability of finding someone by T′ and the mean taken over the true law.
     pub fn tuple(&self, params: &ActionParams) -> Tuple {
+        if !self.is_paper() {
+            let law = self.law(params);
+            let p = law.p_success();
+            let mean: f64 = law
+                .success
+                .iter()
+                .enumerate()
+                .map(|(d, m)| d as f64 * params.dt * m)
+                .sum::<f64>();
+            return if p > 1e-15 {
+                Tuple {
+                    p_success: p.min(1.0),
+                    p_failure: (1.0 - p).max(0.0),
+                    mu: Some(p / mean.max(params.dt * p)),
+                    nu: (p < 1.0).then_some(1.0 / self.timeout),
+                }
+            } else {
+                Tuple {
+                    p_success: 0.0,
+                    p_failure: 1.0,
+                    mu: None,
+                    nu: Some(1.0 / self.timeout),
+                }
+            };
+        }
         if self.mu_w > 0.0 {
             Tuple {
                 p_success: params.confidence,
@@ -220,8 +340,8 @@ impl WaitAction {
         }
     }
 
-    /// True law: hazard μ_w until T′, failure exactly at T′ (reported in the step containing
-    /// T′). Total mass 1.
+    /// True law: [`Self::survival`] until T′ (hazard μ_w on the occurrence layer), failure
+    /// exactly at T′ (reported in the step containing T′). Total mass 1.
     pub fn law(&self, params: &ActionParams) -> StepLaw {
         let dt = params.dt;
         // The step in which T′ falls: (t_{D−1}, t_D].
@@ -231,9 +351,9 @@ impl WaitAction {
         for (d, s) in success.iter_mut().enumerate().skip(1) {
             let a = ((d - 1) as f64 * dt).min(self.timeout);
             let b = (d as f64 * dt).min(self.timeout);
-            *s = (-self.mu_w * a).exp() - (-self.mu_w * b).exp();
+            *s = self.survival(a) - self.survival(b);
         }
-        failure[d_end] = (-self.mu_w * self.timeout).exp();
+        failure[d_end] = self.survival(self.timeout);
         StepLaw { success, failure }
     }
 }
@@ -285,20 +405,83 @@ impl SearchAction {
             rates,
             return_distance: 0.0,
         };
-        let law = a.law(params);
+        a.return_distance = a.expected_return(params, dist_to_help);
+        a
+    }
+
+    /// The search along `polyline` on the found-person layer: the per-step rates are the
+    /// hazards of the (cell, heading) the robot drives through, from the posterior predictive
+    /// of each (cell, heading)'s Gamma posterior (a (cell, heading) driven through for T
+    /// seconds before contributes α/Δt·ln((β + T + Δt)/(β + T)) in the next step); unobserved
+    /// ones contribute 0.
+    pub fn found(
+        from: usize,
+        to: usize,
+        polyline: &[Point],
+        field: &FoundField,
+        params: &ActionParams,
+        dist_to_help: &dyn Fn(Point) -> f64,
+    ) -> Self {
+        let length = polyline_length(polyline);
+        let step = params.speed * params.dt;
+        let n = (length / step - 1e-9).ceil().max(0.0) as usize;
+        let points: Vec<Point> = (0..=n)
+            .map(|k| point_at(polyline, (k as f64 * step).min(length)))
+            .collect();
+        let dt = params.dt;
+        let mut spent: Vec<((usize, usize), f64)> = Vec::new();
+        let mut yaw = polyline
+            .windows(2)
+            .find(|w| w[0].distance(w[1]) > 1e-9)
+            .map_or(0.0, |w| (w[1].y - w[0].y).atan2(w[1].x - w[0].x));
+        let mut rates = Vec::with_capacity(points.len());
+        for k in 0..points.len() {
+            if k + 1 < points.len() && points[k].distance(points[k + 1]) > 1e-9 {
+                yaw = (points[k + 1].y - points[k].y).atan2(points[k + 1].x - points[k].x);
+            }
+            let rate = field.search_at(points[k], yaw).map_or(0.0, |sf| {
+                let key = field.key(points[k], yaw).unwrap_or((0, 0));
+                let t = match spent.iter_mut().find(|(k2, _)| *k2 == key) {
+                    Some((_, t)) => t,
+                    None => {
+                        spent.push((key, 0.0));
+                        &mut spent.last_mut().expect("just pushed").1
+                    }
+                };
+                let r = sf.alpha / dt * ((sf.beta + *t + dt) / (sf.beta + *t)).ln();
+                *t += dt;
+                r
+            });
+            rates.push(rate.max(0.0));
+        }
+        let mut a = Self {
+            from,
+            to,
+            length,
+            points,
+            rates,
+            return_distance: 0.0,
+        };
+        a.return_distance = a.expected_return(params, dist_to_help);
+        a
+    }
+
+    /// Σ_k f_k d(x_k, P0) / Σ_k f_k over the law's success masses (the end's distance when no
+    /// one can be found).
+    fn expected_return(&self, params: &ActionParams, dist_to_help: &dyn Fn(Point) -> f64) -> f64 {
+        let law = self.law(params);
         let mut num = 0.0;
         let mut den = 0.0;
         for (d, &f) in law.success.iter().enumerate().skip(1) {
             // Found during step d, i.e. while driving from x_{d−1}: use x_{d−1}.
-            num += f * dist_to_help(a.points[d - 1]);
+            num += f * dist_to_help(self.points[d - 1]);
             den += f;
         }
-        a.return_distance = if den > 0.0 {
+        if den > 0.0 {
             num / den
         } else {
-            dist_to_help(*a.points.last().unwrap_or(&Point::default()))
-        };
-        a
+            dist_to_help(*self.points.last().unwrap_or(&Point::default()))
+        }
     }
 
     /// Driving time l/v̄ in seconds.

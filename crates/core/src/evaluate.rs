@@ -15,8 +15,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::grid::Point;
-use crate::model::RateField;
-use crate::planner::{HelpContext, PlannerError, PlannerParams, Strategy};
+use crate::planner::{PlanRates, PlannerError, PlannerParams, Strategy};
 use crate::planning::{NO_COMPONENT, PlanningSpace};
 use crate::stats::Summary;
 
@@ -170,7 +169,7 @@ pub fn pose_seed(seed: u64, i: usize) -> u64 {
 /// [`EvalError`] for invalid parameters, a map without free space, or a failed plan.
 pub fn evaluate(
     space: &PlanningSpace,
-    rates: &RateField,
+    rates: &PlanRates,
     params: &PlannerParams,
     eval: &EvalParams,
     progress: &(dyn Fn(usize) + Sync),
@@ -214,7 +213,7 @@ pub fn evaluate(
 
 fn evaluate_pose(
     space: &PlanningSpace,
-    rates: &RateField,
+    rates: &PlanRates,
     params: &PlannerParams,
     eval: &EvalParams,
     index: usize,
@@ -225,7 +224,7 @@ fn evaluate_pose(
         point,
         source,
     };
-    let ctx = HelpContext::new(space, rates, point, params).map_err(plan_err)?;
+    let ctx = rates.context(space, point, params).map_err(plan_err)?;
     let plans = ctx
         .plan_all(&eval.strategies, pose_seed(eval.seed, index))
         .map_err(plan_err)?;

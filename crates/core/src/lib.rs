@@ -33,6 +33,7 @@ pub mod model;
 pub mod planner;
 pub mod planning;
 pub mod runtime;
+pub mod sight;
 pub mod stats;
 pub mod tsp;
 pub mod world;

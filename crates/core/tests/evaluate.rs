@@ -1,7 +1,7 @@
 //! Model-based evaluation: invariants on every pose, summaries, determinism across threads.
 
 use person_search_core::evaluate::{EvalParams, evaluate, summarize};
-use person_search_core::planner::{HelpContext, PlannerParams, Step, Strategy};
+use person_search_core::planner::{HelpContext, PlanRates, PlannerParams, Step, Strategy};
 use person_search_core::planning::PlanningSpace;
 
 use crate::planner::{office, rates};
@@ -19,7 +19,14 @@ fn psbt_dominates_wait_where_the_theory_says() {
         seed: 5,
         ..EvalParams::default()
     };
-    let results = evaluate(&space, &field, &params, &eval, &|_| {}).unwrap();
+    let results = evaluate(
+        &space,
+        &PlanRates::Occurrence(field.clone()),
+        &params,
+        &eval,
+        &|_| {},
+    )
+    .unwrap();
     assert_eq!(results.len(), 40);
     let k = |s: Strategy| eval.strategies.iter().position(|&x| x == s).unwrap();
     let (ps, w, pe) = (k(Strategy::Psbt), k(Strategy::W), k(Strategy::PsbtExact));
@@ -104,7 +111,15 @@ fn results_do_not_depend_on_the_thread_count() {
             .build()
             .unwrap();
         let mut r = pool
-            .install(|| evaluate(&space, &field, &params, &eval, &|_| {}))
+            .install(|| {
+                evaluate(
+                    &space,
+                    &PlanRates::Occurrence(field.clone()),
+                    &params,
+                    &eval,
+                    &|_| {},
+                )
+            })
             .unwrap();
         for p in &mut r {
             for s in &mut p.strategies {
@@ -135,7 +150,14 @@ fn bad_parameters_are_refused() {
         },
     ];
     for e in bad {
-        let err = evaluate(&space, &field, &params, &e, &|_| {}).unwrap_err();
+        let err = evaluate(
+            &space,
+            &PlanRates::Occurrence(field.clone()),
+            &params,
+            &e,
+            &|_| {},
+        )
+        .unwrap_err();
         assert!(
             err.to_string().contains("invalid evaluation parameter"),
             "{err}"

@@ -19,7 +19,14 @@
 //! training_range = 5.0      # m
 //! …
 //!
+//! [found]                   # the found-person layer (docs/found-model.md)
+//! confirm_time = 3.0        # s within r and in view to count as found (τ)
+//! detection_radius = 2.0    # m (must equal [planner.actions] detection_radius)
+//! min_exposure = 60.0       # s of watching after which a cell counts as observed
+//! …
+//!
 //! [planner]
+//! rates = "auto"            # "auto" | "found" | "occurrence"
 //! places = 6
 //! n_lambda = 50
 //! max_distance = 40.0       # m
@@ -44,13 +51,13 @@
 //! max_time = 1800.0         # s
 //! ```
 //!
-//! `learn` reads `[model]` and `[learn]`, `plan` and `evaluate` read `[map]` and `[planner]`,
+//! `learn` reads `[model]`, `[learn]` and `[found]`, `plan` and `evaluate` read `[map]` and `[planner]`,
 //! `trials` all of them; command-line flags override the file.
 
 use std::path::Path;
 
 use person_search_core::execution::sim::SimParams;
-use person_search_core::model::{LearnParams, ModelParams};
+use person_search_core::model::{FoundParams, LearnParams, ModelParams};
 use person_search_core::planner::PlannerParams;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -79,6 +86,8 @@ pub struct Config {
     pub model: ModelParams,
     /// `[learn]`.
     pub learn: LearnParams,
+    /// `[found]`: the found-person layer `learn` adds to the model.
+    pub found: FoundParams,
     /// `[planner]` and `[planner.actions]`.
     pub planner: PlannerParams,
     /// `[simulation]`: the simulated robot and its perception in `trials` (its detection radius
@@ -129,6 +138,7 @@ impl Config {
         }
         self.model.validate().map_err(|e| format!("[model] {e}"))?;
         self.learn.validate().map_err(|e| format!("[learn] {e}"))?;
+        self.found.validate().map_err(|e| format!("[found] {e}"))?;
         self.planner
             .validate()
             .map_err(|e| format!("[planner] {e}"))?;

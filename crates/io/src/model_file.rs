@@ -1,4 +1,5 @@
-//! The model file: versioned JSON, `"schema": "person-search/model/1"` (SPEC §3).
+//! The model file: versioned JSON, `"schema": "person-search/model/2"` (version 1 files, without
+//! the found-person layer, still load).
 //!
 //! ```json
 //! {
@@ -22,6 +23,11 @@
 //!   finite and ≥ 0, β finite and > 0. Mean rate α/β events per second, variance α/β².
 //! - `learning`: the [`LearnParams`] the model was learned with (`null` for imported models);
 //!   `source`: free text on where the model came from.
+//! - `found` (version 2, optional): the found-person layer (`docs/found-model.md`):
+//!   `params` (the [`FoundParams`] it was learned with), `wait_n`, `wait_present`,
+//!   `wait_exposure` (one array of cells per bin: arrivals, seconds someone findable was
+//!   there, seconds of exposure) and `search_n`, `search_exposure` (per bin, eight arrays of
+//!   cells, one per heading 0°, 45°, …, 315° in the grid frame: finds and seconds of exposure).
 //!
 //! Numbers are written in the shortest form that reads back to the same `f64` (whole numbers
 //! without a fraction), so write → read gives identical values and the bytes are deterministic.
@@ -32,15 +38,27 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use person_search_core::grid::GridGeometry;
-use person_search_core::model::{LearnParams, ModelError, ModelParams, PeopleModel};
+use person_search_core::model::found::{FoundCounts, HEADINGS};
+use person_search_core::model::{
+    FoundLayer, FoundParams, LearnParams, ModelError, ModelParams, PeopleModel,
+};
 use serde::Deserialize;
 use serde_json::value::RawValue;
 use thiserror::Error;
 
 use crate::atomic::write_atomic;
 
-/// The schema string of model files.
-pub const MODEL_SCHEMA: &str = "person-search/model/1";
+/// The schema string of model files written today (version 2: the found-person layer may
+/// follow the occurrence layer).
+pub const MODEL_SCHEMA: &str = "person-search/model/2";
+
+/// The schema of version-1 model files (occurrence layer only), still read.
+pub const MODEL_SCHEMA_V1: &str = "person-search/model/1";
+
+/// Whether `schema` is one of the model file schemas this version reads.
+pub fn is_model_schema(schema: &str) -> bool {
+    schema == MODEL_SCHEMA || schema == MODEL_SCHEMA_V1
+}
 
 /// What a model file says besides the numbers.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -71,7 +89,9 @@ pub enum ModelFileError {
         reason: String,
     },
     /// Another schema.
-    #[error("{file}: field `schema` is {found}, expected \"{MODEL_SCHEMA}\"")]
+    #[error(
+        "{file}: field `schema` is {found}, expected \"{MODEL_SCHEMA}\" (or \"{MODEL_SCHEMA_V1}\")"
+    )]
     Schema {
         /// The file.
         file: PathBuf,
@@ -114,7 +134,7 @@ struct RawPrior {
     beta: f64,
 }
 
-const KEYS: [&str; 9] = [
+const KEYS: [&str; 10] = [
     "schema",
     "source",
     "grid",
@@ -124,7 +144,19 @@ const KEYS: [&str; 9] = [
     "learning",
     "alpha",
     "beta",
+    "found",
 ];
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFound {
+    params: FoundParams,
+    wait_n: Vec<Vec<f64>>,
+    wait_present: Vec<Vec<f64>>,
+    wait_exposure: Vec<Vec<f64>>,
+    search_n: Vec<Vec<Vec<f64>>>,
+    search_exposure: Vec<Vec<Vec<f64>>>,
+}
 
 /// Appends the shortest round-trip form of `v` (whole numbers without `.0`).
 fn push_number(out: &mut String, v: f64) {
@@ -219,8 +251,167 @@ pub fn model_json(model: &PeopleModel, meta: &ModelMeta) -> String {
         }
         s.push_str("\n  ]");
     }
+    if let Some(layer) = model.found() {
+        push_found(&mut s, layer, g.len());
+    }
     s.push_str("\n}\n");
     s
+}
+
+/// Appends the `found` object of a model file.
+fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
+    let p = layer.params();
+    s.push_str(",\n  \"found\": {\n    \"params\": {");
+    let fields = [
+        ("confirm_time", p.confirm_time),
+        ("detection_radius", p.detection_radius),
+        ("speed", p.speed),
+        ("min_exposure", p.min_exposure),
+        ("alpha0", p.alpha0),
+        ("beta0", p.beta0),
+        ("lead", p.lead),
+        ("max_gap", p.max_gap),
+        ("join_gap", p.join_gap),
+        ("join_distance", p.join_distance),
+        ("flicker", p.flicker),
+        ("sample", p.sample),
+    ];
+    for (k, (name, v)) in fields.iter().enumerate() {
+        let _ = write!(s, "{}\"{name}\": ", if k > 0 { ", " } else { "" });
+        push_number(s, *v);
+    }
+    s.push('}');
+    let counts = layer.counts();
+    let per_bin: Vec<&[FoundCounts]> = counts.chunks_exact(cells.max(1)).collect();
+    let scalar: [(&str, fn(&FoundCounts) -> f64); 3] = [
+        ("wait_n", |c| c.wait_n),
+        ("wait_present", |c| c.wait_present),
+        ("wait_exposure", |c| c.wait_exposure),
+    ];
+    for (name, get) in scalar {
+        let _ = write!(s, ",\n    \"{name}\": [");
+        for (k, bin) in per_bin.iter().enumerate() {
+            s.push_str(if k > 0 { ",\n      " } else { "\n      " });
+            let v: Vec<f64> = bin.iter().map(get).collect();
+            push_array(s, &v);
+        }
+        s.push_str("\n    ]");
+    }
+    let headed: [(&str, fn(&FoundCounts, usize) -> f64); 2] = [
+        ("search_n", |c, d| c.search_n[d]),
+        ("search_exposure", |c, d| c.search_exposure[d]),
+    ];
+    for (name, get) in headed {
+        let _ = write!(s, ",\n    \"{name}\": [");
+        for (k, bin) in per_bin.iter().enumerate() {
+            s.push_str(if k > 0 { ",\n      [" } else { "\n      [" });
+            for d in 0..HEADINGS {
+                if d > 0 {
+                    s.push_str(",\n       ");
+                }
+                let v: Vec<f64> = bin.iter().map(|c| get(c, d)).collect();
+                push_array(s, &v);
+            }
+            s.push(']');
+        }
+        s.push_str("\n    ]");
+    }
+    s.push_str("\n  }");
+}
+
+/// Parses the `found` object of a model file.
+fn parse_found(
+    raw: &RawValue,
+    cells: usize,
+    bins: usize,
+    err: &dyn Fn(&str, String) -> ModelFileError,
+) -> Result<FoundLayer, ModelFileError> {
+    let f: RawFound = parse(
+        raw,
+        "found",
+        "{params, wait_n, wait_present, wait_exposure, search_n, search_exposure}",
+        err,
+    )?;
+    f.params.validate().map_err(|e| {
+        let field = match &e {
+            ModelError::BadParam { name, .. } => format!("found.params.{name}"),
+            _ => "found.params".to_string(),
+        };
+        err(&field, e.to_string())
+    })?;
+    let mut counts = vec![FoundCounts::default(); cells * bins];
+    let check_shape = |name: &str, n: usize, len: usize, what: &str| {
+        if n == len {
+            Ok(())
+        } else {
+            Err(err(
+                &format!("found.{name}"),
+                format!("has {n} {what}, expected {len}"),
+            ))
+        }
+    };
+    let scalar: [(&str, &Vec<Vec<f64>>, fn(&mut FoundCounts) -> &mut f64); 3] = [
+        ("wait_n", &f.wait_n, |c| &mut c.wait_n),
+        ("wait_present", &f.wait_present, |c| &mut c.wait_present),
+        ("wait_exposure", &f.wait_exposure, |c| &mut c.wait_exposure),
+    ];
+    for (name, arr, slot) in scalar {
+        check_shape(name, arr.len(), bins, "bin arrays")?;
+        for (b, values) in arr.iter().enumerate() {
+            check_shape(&format!("{name}[{b}]"), values.len(), cells, "values")?;
+            for (c, &v) in values.iter().enumerate() {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(err(
+                        &format!("found.{name}[{b}][{c}]"),
+                        format!("is {v}, expected a finite number >= 0"),
+                    ));
+                }
+                *slot(&mut counts[b * cells + c]) = v;
+            }
+        }
+    }
+    let headed: [(
+        &str,
+        &Vec<Vec<Vec<f64>>>,
+        fn(&mut FoundCounts, usize) -> &mut f64,
+    ); 2] = [
+        ("search_n", &f.search_n, |c, d| &mut c.search_n[d]),
+        ("search_exposure", &f.search_exposure, |c, d| {
+            &mut c.search_exposure[d]
+        }),
+    ];
+    for (name, arr, slot) in headed {
+        check_shape(name, arr.len(), bins, "bin arrays")?;
+        for (b, per_heading) in arr.iter().enumerate() {
+            check_shape(
+                &format!("{name}[{b}]"),
+                per_heading.len(),
+                HEADINGS,
+                "heading arrays",
+            )?;
+            for (d, values) in per_heading.iter().enumerate() {
+                check_shape(&format!("{name}[{b}][{d}]"), values.len(), cells, "values")?;
+                for (c, &v) in values.iter().enumerate() {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(err(
+                            &format!("found.{name}[{b}][{d}][{c}]"),
+                            format!("is {v}, expected a finite number >= 0"),
+                        ));
+                    }
+                    *slot(&mut counts[b * cells + c], d) = v;
+                }
+            }
+        }
+    }
+    FoundLayer::from_counts(f.params, cells, bins, counts).map_err(|e| {
+        let field = match &e {
+            ModelError::BadValue {
+                what, cell, bin, ..
+            } => format!("{what}[{bin}][{cell}]"),
+            _ => "found".to_string(),
+        };
+        err(&field, e.to_string())
+    })
 }
 
 /// Writes a model file atomically.
@@ -284,7 +475,7 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
             .ok_or_else(|| field_err(key, "missing".to_string()))
     };
     let schema: serde_json::Value = parse(get("schema")?, "schema", "a string", &field_err)?;
-    if schema.as_str() != Some(MODEL_SCHEMA) {
+    if !schema.as_str().is_some_and(is_model_schema) {
         return Err(ModelFileError::Schema {
             file: file.to_path_buf(),
             found: schema.to_string(),
@@ -406,7 +597,19 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
     }
     let beta = arrays.pop().unwrap_or_default();
     let alpha = arrays.pop().unwrap_or_default();
-    let model = PeopleModel::from_parts(geometry, &params, alpha, beta)
+    let mut model = PeopleModel::from_parts(geometry, &params, alpha, beta)
         .map_err(|e| field_err("alpha/beta", e.to_string()))?;
+    if let Some(raw) = top.get("found") {
+        if schema.as_str() == Some(MODEL_SCHEMA_V1) {
+            return Err(field_err(
+                "found",
+                format!("is not part of {MODEL_SCHEMA_V1} files (it came with {MODEL_SCHEMA})"),
+            ));
+        }
+        let layer = parse_found(raw, cells, bins.count(), &field_err)?;
+        model
+            .set_found(layer)
+            .map_err(|e| field_err("found", e.to_string()))?;
+    }
     Ok((model, ModelMeta { source, learning }))
 }

@@ -22,7 +22,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use person_search_core::evaluate::{EvalParams, PoseResult, evaluate, summarize};
 use person_search_core::model::{ModelParams, PeopleModel};
-use person_search_core::planner::{HelpContext, Plan, Strategy};
+use person_search_core::planner::{Plan, PlanRates, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::world::{DemoParams, RateParams, generate_demo};
 use person_search_io::atomic::{create_dir, write_atomic};
@@ -201,7 +201,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     let model_dir = out.join("model");
     create_dir(&model_dir)?;
     let learn = |params: &ModelParams, file: &Path| -> Result<PeopleModel> {
-        let (model, _) = demo.learn_model(params, &config.learn)?;
+        let (model, _, _) = demo.learn_model_with_found(params, &config.learn, &config.found)?;
         write_model(
             file,
             &model,
@@ -219,7 +219,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     };
     let day = learn(&day_params, &model_dir.join("model_day.json"))?;
     let space = PlanningSpace::new(&map.grid, config.map.robot_radius)?;
-    let rates = day.rate_field(0);
+    let rates = PlanRates::of(&day, 0, config.planner.rates)?;
     let world = World {
         map,
         space,
@@ -269,7 +269,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             .place(name)
             .with_context(|| format!("the demo world has no place {name:?}"))?;
         let help = person_search_core::grid::Point::new(place.x, place.y);
-        let ctx = HelpContext::new(&world.space, &world.rates, help, &config.planner)?;
+        let ctx = world.rates.context(&world.space, help, &config.planner)?;
         let plans = ctx.plan_all(&Strategy::ALL, a.seed)?;
         let mut curves = Vec::new();
         for plan in &plans {

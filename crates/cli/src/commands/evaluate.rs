@@ -43,6 +43,10 @@ pub struct EvaluateArgs {
     /// Configuration file (TOML).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Which layer of the model to plan on: auto (the found-person layer when the model has
+    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
+    #[arg(long)]
+    pub rates: Option<String>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -157,7 +161,8 @@ fn mtts_figure(
 
 /// Runs `evaluate`.
 pub fn run(a: &EvaluateArgs) -> Result<()> {
-    let config = load_config(a.config.as_deref())?;
+    let mut config = load_config(a.config.as_deref())?;
+    crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
         bail!(

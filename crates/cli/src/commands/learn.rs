@@ -7,9 +7,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::{GridGeometry, Point};
 use person_search_core::model::{
-    LearnParams, LearnStats, ModelParams, PeopleModel, TrackPoint, free_cells, grid_over_tracks,
+    FoundParams, FoundStats, LearnParams, LearnStats, ModelError, ModelParams, PeopleModel,
+    TrackPoint, free_cells, grid_over_tracks, learn_found_from_robot, learn_found_static,
     learn_from_robot, learn_static,
 };
+use person_search_core::sight::{Sight, Sightlines};
 use person_search_io::logs::{read_poses, read_tracks};
 use person_search_io::map::load_map;
 use person_search_io::model_file::{ModelMeta, write_model};
@@ -78,8 +80,23 @@ pub struct LearnArgs {
     /// Prior rate β0 in seconds (default: 1).
     #[arg(long)]
     pub prior_beta: Option<f64>,
-    /// Configuration file (TOML): its `[model]` and `[learn]` sections give the defaults of the
-    /// options above (`person-search config` prints them).
+    /// Confirmation time τ of the found-person layer, seconds: how long a person must stay
+    /// within r and in view to count as found (default: 3, or `[found]` `confirm_time`).
+    #[arg(long)]
+    pub confirm_time: Option<f64>,
+    /// Detection radius r of the found-person layer, metres (default: 2, or `[found]`
+    /// `detection_radius`; plan with the same r).
+    #[arg(long)]
+    pub detection_radius: Option<f64>,
+    /// Seconds of watching after which a cell counts as observed in the found-person layer
+    /// (default: 60, or `[found]` `min_exposure`).
+    #[arg(long)]
+    pub min_exposure: Option<f64>,
+    /// Learn only the paper's occurrence layer (no found-person layer).
+    #[arg(long)]
+    pub no_found: bool,
+    /// Configuration file (TOML): its `[model]`, `[learn]` and `[found]` sections give the
+    /// defaults of the options above (`person-search config` prints them).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Print the summary as JSON.
@@ -115,6 +132,7 @@ struct Summary<'a> {
     observed_cells_per_bin: Vec<usize>,
     max_rate: f64,
     stats: &'a LearnStats,
+    found: Option<FoundStats>,
 }
 
 /// Runs `learn`.
@@ -143,6 +161,25 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         },
     };
     learn.validate().context("invalid learning option")?;
+    let f = config.found;
+    let found = FoundParams {
+        confirm_time: a.confirm_time.unwrap_or(f.confirm_time),
+        detection_radius: a.detection_radius.unwrap_or(f.detection_radius),
+        min_exposure: a.min_exposure.unwrap_or(f.min_exposure),
+        ..f
+    };
+    found.validate().map_err(|e| {
+        let flag = match &e {
+            ModelError::BadParam { name, .. } => match *name {
+                "confirm_time" => "--confirm-time".to_string(),
+                "detection_radius" => "--detection-radius".to_string(),
+                "min_exposure" => "--min-exposure".to_string(),
+                other => format!("[found] {other}"),
+            },
+            _ => "[found]".to_string(),
+        };
+        anyhow::anyhow!("{flag}: {e}")
+    })?;
     let tracks = read_tracks(&a.tracks)?;
     let map = a.map.as_deref().map(load_map).transpose()?;
     let (mut model, free) = match &map {
@@ -158,6 +195,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         }
     };
     check_overlap(&a.tracks, &tracks, model.geometry())?;
+    let mut found_stats = None;
     let (stats, observer) = if let Some(poses_path) = &a.poses {
         let poses = read_poses(poses_path)?;
         let bar = progress_bar("learning");
@@ -167,10 +205,28 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         })
         .with_context(|| format!("{}", poses_path.display()))?;
         bar.finish_and_clear();
+        if !a.no_found {
+            let m = map.as_ref().context("--map is required with --poses")?;
+            let sight = Sightlines::new(&m.grid, Sight::Walls);
+            found_stats = Some(
+                learn_found_from_robot(&mut model, &sight, &free, &poses, &tracks, &learn, &found)
+                    .with_context(|| format!("{}", poses_path.display()))?,
+            );
+        }
         (stats, "robot")
     } else {
         let stats = learn_static(&mut model, &free, &tracks, None, &learn)
             .with_context(|| format!("{}", a.tracks.display()))?;
+        if !a.no_found {
+            let sight = match &map {
+                Some(m) => Sightlines::new(&m.grid, Sight::Walls),
+                None => Sightlines::open(*model.geometry()),
+            };
+            found_stats = Some(
+                learn_found_static(&mut model, &sight, &free, &tracks, None, &learn, &found)
+                    .with_context(|| format!("{}", a.tracks.display()))?,
+            );
+        }
         (stats, "static")
     };
     let source = match (&a.poses, &a.map) {
@@ -203,6 +259,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             .flat_map(|b| model.rate_field(b).rates().to_vec())
             .fold(0.0, f64::max),
         stats: &stats,
+        found: found_stats,
     };
     if a.json {
         print!("{}", json_text(&summary)?);
@@ -239,6 +296,13 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             "model:   up to {busiest} observed cells per bin, largest rate {:.3e} /s",
             summary.max_rate
         );
+        if let Some(f) = &found_stats {
+            println!(
+                "found:   {} tracks replayed, {:.0} cell-seconds watched, {:.0} arrivals, {:.0} \
+                 search finds, {} cells observed for waiting",
+                f.tracks, f.wait_exposure, f.arrivals, f.search_finds, f.observed_cells
+            );
+        }
     }
     if stats.outside_points > 0 {
         eprintln!(

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::Point;
-use person_search_core::model::{PeopleModel, RateField};
-use person_search_core::planner::{HelpContext, Plan, Strategy};
+use person_search_core::model::PeopleModel;
+use person_search_core::planner::{Plan, PlanRates, RatesChoice, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_io::atomic::{create_dir, write_atomic};
 use person_search_io::bt_xml::{from_plan, write_tree};
@@ -51,6 +51,10 @@ pub struct PlanArgs {
     /// Look-ahead time t_max in seconds (overrides the configuration).
     #[arg(long, allow_negative_numbers = true)]
     pub t_max: Option<f64>,
+    /// Which layer of the model to plan on: auto (the found-person layer when the model has
+    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
+    #[arg(long)]
+    pub rates: Option<String>,
     /// Output folder for tree.xml, plan.json and plan.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -69,6 +73,15 @@ pub fn parse_point(flag: &str, text: &str) -> Result<Point> {
         bail!("{flag} {text:?}: coordinates must be finite");
     }
     Ok(Point::new(x, y))
+}
+
+/// Applies `--rates auto|found|occurrence` to the configuration.
+pub fn apply_rates_flag(config: &mut Config, flag: Option<&str>) -> Result<()> {
+    if let Some(text) = flag {
+        config.planner.rates = RatesChoice::from_id(text.trim())
+            .with_context(|| format!("--rates {text:?}: expected auto, found or occurrence"))?;
+    }
+    Ok(())
 }
 
 /// The configuration from `--config` (or the defaults).
@@ -90,8 +103,9 @@ pub struct World {
     pub model: PeopleModel,
     /// The chosen bin.
     pub bin: usize,
-    /// Its admissible rates.
-    pub rates: RateField,
+    /// The chosen bin's rates: the found-person layer or the occurrence rates
+    /// (`[planner] rates`).
+    pub rates: PlanRates,
 }
 
 impl World {
@@ -99,9 +113,11 @@ impl World {
     pub fn load(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
         let loaded = load_map(map)?;
         let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
-        let (model, _) = read_model(model)?;
+        let model_path = model;
+        let (model, _) = read_model(model_path)?;
         let bin = when.resolve_or_busiest(&model)?;
-        let rates = model.rate_field(bin);
+        let rates = PlanRates::of(&model, bin, config.planner.rates)
+            .with_context(|| format!("{}", model_path.display()))?;
         Ok(Self {
             map: loaded,
             space,
@@ -111,11 +127,16 @@ impl World {
         })
     }
 
-    /// Observed mask of the chosen bin (for pictures).
+    /// Observed mask of the chosen bin (for pictures): of the layer planned on.
     pub fn observed(&self) -> Vec<bool> {
-        (0..self.model.cell_count())
-            .map(|c| self.model.is_observed(c, self.bin))
-            .collect()
+        match (&self.rates, self.model.found()) {
+            (PlanRates::Found(_), Some(layer)) => (0..self.model.cell_count())
+                .map(|c| layer.wait(c, self.bin).observed)
+                .collect(),
+            _ => (0..self.model.cell_count())
+                .map(|c| self.model.is_observed(c, self.bin))
+                .collect(),
+        }
     }
 }
 
@@ -128,6 +149,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     if let Some(t) = a.t_max {
         config.planner.actions.t_max = t;
     }
+    apply_rates_flag(&mut config, a.rates.as_deref())?;
     config
         .validate()
         .map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
@@ -140,7 +162,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     })?;
     let help = parse_point("--at", &a.at)?;
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
-    let ctx = HelpContext::new(&world.space, &world.rates, help, &config.planner)?;
+    let ctx = world.rates.context(&world.space, help, &config.planner)?;
     let plan = ctx.plan(strategy, a.seed)?;
     let inputs = InputsJson {
         map: a.map.display().to_string(),
@@ -204,7 +226,7 @@ impl PlanFiles {
         );
         let svg = plan_picture(
             &world.map.grid,
-            &world.rates,
+            world.rates.field(),
             &world.observed(),
             plan,
             &PlanPictureOptions {

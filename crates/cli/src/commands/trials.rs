@@ -19,7 +19,7 @@ use person_search_core::planner::Strategy;
 use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
 use person_search_io::atomic::{create_dir, write_atomic};
 use person_search_io::logs::read_tracks;
-use person_search_io::model_file::{MODEL_SCHEMA, parse_model};
+use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
 use person_search_io::trials_file::{
     TrialsMeta, method_name, runs_csv, start_times_text, table_json, table_md,
 };
@@ -115,6 +115,10 @@ pub struct TrialsArgs {
     /// Configuration file (TOML): planner, map and model parameters.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Which layer of the model to plan on: auto (the found-person layer when the model has
+    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
+    #[arg(long)]
+    pub rates: Option<String>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -194,7 +198,7 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
                 })?;
                 Ok((People::Truth(Box::new(sampler)), warnings))
             }
-            Some(MODEL_SCHEMA) => {
+            Some(s) if is_model_schema(s) => {
                 if !(a.dwell.is_finite() && a.dwell > 0.0) {
                     bail!("--dwell {}: expected a positive number of seconds", a.dwell);
                 }
@@ -278,7 +282,8 @@ pub struct TrialsDone {
 
 /// Runs the trials of `a` and renders their files (writes nothing).
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
-    let config = load_config(a.config.as_deref())?;
+    let mut config = load_config(a.config.as_deref())?;
+    crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.runs == 0 || a.runs > 1_000_000 {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);

@@ -50,42 +50,10 @@ use serde::{Deserialize, Serialize};
 use super::people::Crowd;
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
 use crate::actions::polyline_length;
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, visit_segment_cells};
+use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use crate::planning::{AStar, DistanceField, PlanningSpace};
-
-/// What blocks the robot's view.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Sight {
-    /// Walls: the occupied cells of the map's largest connected occupied structure and of
-    /// every structure that reaches the map's edge (walls are joined to each other and to the
-    /// outer wall); free-standing furniture (tables, desks) does not block, as for a 3-D lidar
-    /// that sees over it (default).
-    #[default]
-    Walls,
-    /// Every occupied cell blocks.
-    All,
-    /// Nothing blocks.
-    None,
-}
-
-impl Sight {
-    /// The command-line id.
-    pub fn id(self) -> &'static str {
-        match self {
-            Sight::Walls => "walls",
-            Sight::All => "all",
-            Sight::None => "none",
-        }
-    }
-
-    /// The variant of an id.
-    pub fn from_id(id: &str) -> Option<Self> {
-        [Sight::Walls, Sight::All, Sight::None]
-            .into_iter()
-            .find(|s| s.id() == id)
-    }
-}
+pub use crate::sight::Sight;
+use crate::sight::Sightlines;
 
 /// Parameters of the simulated robot and its perception (plain data, paper defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -181,8 +149,8 @@ impl SimParams {
 pub struct SimWorld<'a> {
     space: &'a PlanningSpace,
     geometry: GridGeometry,
-    /// Cells that block the view (map geometry); empty for [`Sight::None`].
-    opaque: Vec<bool>,
+    /// What blocks the view.
+    sight: Sightlines,
     /// Free cells of the map (where people can stand).
     free: Arc<Vec<bool>>,
 }
@@ -199,21 +167,12 @@ impl<'a> SimWorld<'a> {
             (space.geometry().width(), space.geometry().height()),
             "the planning space is built on the map"
         );
-        let occupied: Vec<bool> = grid
-            .cells()
-            .iter()
-            .map(|c| *c == Occupancy::Occupied)
-            .collect();
-        let opaque = match sight {
-            Sight::None => Vec::new(),
-            Sight::All => occupied,
-            Sight::Walls => walls(&geometry, &occupied),
-        };
+        let sight = Sightlines::new(grid, sight);
         let free = Arc::new(grid.cells().iter().map(|c| *c == Occupancy::Free).collect());
         Self {
             space,
             geometry,
-            opaque,
+            sight,
             free,
         }
     }
@@ -231,69 +190,13 @@ impl<'a> SimWorld<'a> {
     /// Whether the straight line from `a` to `b` crosses no opaque cell (the cells of the two
     /// end points, and cells outside the map, do not count).
     pub fn line_of_sight(&self, a: Point, b: Point) -> bool {
-        if self.opaque.is_empty() {
-            return true;
-        }
-        let g = &self.geometry;
-        let (w, h) = (g.width() as i64, g.height() as i64);
-        let ends = [g.world_to_grid(a), g.world_to_grid(b)]
-            .map(|(x, y)| (x.floor() as i64, y.floor() as i64));
-        visit_segment_cells(g, a, b, |i, j| {
-            ends.contains(&(i, j))
-                || i < 0
-                || j < 0
-                || i >= w
-                || j >= h
-                || !self.opaque[(j * w + i) as usize]
-        })
+        self.sight.line_of_sight(a, b)
     }
-}
 
-/// The wall cells of an occupancy mask: the 8-connected occupied components that touch the
-/// grid's edge, and the largest one.
-fn walls(g: &GridGeometry, occupied: &[bool]) -> Vec<bool> {
-    let (w, h) = (g.width(), g.height());
-    let mut label = vec![u32::MAX; w * h];
-    let mut sizes: Vec<usize> = Vec::new();
-    let mut edge: Vec<bool> = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !occupied[start] || label[start] != u32::MAX {
-            continue;
-        }
-        let id = sizes.len() as u32;
-        let (mut size, mut touches) = (0usize, false);
-        label[start] = id;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            size += 1;
-            let (i, j) = (k % w, k / w);
-            touches |= i == 0 || j == 0 || i + 1 == w || j + 1 == h;
-            for dj in -1i64..=1 {
-                for di in -1i64..=1 {
-                    let (ni, nj) = (i as i64 + di, j as i64 + dj);
-                    if (di, dj) == (0, 0) || ni < 0 || nj < 0 || ni >= w as i64 || nj >= h as i64 {
-                        continue;
-                    }
-                    let n = nj as usize * w + ni as usize;
-                    if occupied[n] && label[n] == u32::MAX {
-                        label[n] = id;
-                        stack.push(n);
-                    }
-                }
-            }
-        }
-        sizes.push(size);
-        edge.push(touches);
+    /// The sight lines of the world.
+    pub fn sightlines(&self) -> &Sightlines {
+        &self.sight
     }
-    let largest = (0..sizes.len()).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k)));
-    let keep: Vec<bool> = (0..sizes.len())
-        .map(|k| edge[k] || Some(k) == largest)
-        .collect();
-    label
-        .iter()
-        .map(|&l| l != u32::MAX && keep[l as usize])
-        .collect()
 }
 
 /// A navigation in progress.

@@ -43,8 +43,8 @@ use super::people::{Crowd, People};
 use super::robot::{Robot, RobotPose};
 use super::sim::{SimParams, SimWorld, Simulator};
 use crate::grid::Point;
-use crate::model::{PeopleModel, RateField};
-use crate::planner::{HelpContext, Plan, PlannerError, PlannerParams, Strategy};
+use crate::model::PeopleModel;
+use crate::planner::{HelpContext, Plan, PlanRates, PlannerError, PlannerParams, Strategy};
 use crate::planning::DistanceField;
 use crate::runtime::{Executor, Status};
 use crate::stats::Summary;
@@ -119,6 +119,9 @@ pub enum TrialError {
     /// A parameter is invalid.
     #[error("invalid trial parameter: {0}")]
     Params(String),
+    /// The model cannot give the rates the planner was asked to use.
+    #[error("{0}")]
+    Rates(PlannerError),
     /// A help location cannot be used.
     #[error("{name}: {}", help_reason(.cause))]
     Help {
@@ -468,10 +471,14 @@ pub fn run_trials(
         .collect();
     // One rate field per bin used, one help context per (place, bin).
     let used: std::collections::BTreeSet<usize> = jobs.iter().map(|j| j.3).collect();
-    let fields: BTreeMap<usize, RateField> = used
+    let fields: BTreeMap<usize, PlanRates> = used
         .iter()
-        .map(|&b| (b, inputs.model.rate_field(b)))
-        .collect();
+        .map(|&b| {
+            PlanRates::of(inputs.model, b, inputs.planner.rates)
+                .map(|r| (b, r))
+                .map_err(TrialError::Rates)
+        })
+        .collect::<Result<_, _>>()?;
     let keys: Vec<(usize, usize)> = (0..n_places)
         .flat_map(|p| fields.keys().map(move |&b| (p, b)))
         .collect();
@@ -479,18 +486,14 @@ pub fn run_trials(
         .par_iter()
         .map(|&(p, b)| {
             let place = &inputs.places[p];
-            HelpContext::new(
-                inputs.world.space(),
-                &fields[&b],
-                place.point,
-                inputs.planner,
-            )
-            .map(|ctx| ((p, b), ctx))
-            .map_err(|cause| TrialError::Help {
-                name: place.name.clone(),
-                point: place.point,
-                cause,
-            })
+            fields[&b]
+                .context(inputs.world.space(), place.point, inputs.planner)
+                .map(|ctx| ((p, b), ctx))
+                .map_err(|cause| TrialError::Help {
+                    name: place.name.clone(),
+                    point: place.point,
+                    cause,
+                })
         })
         .collect::<Vec<_>>()
         .into_iter()

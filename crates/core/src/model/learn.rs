@@ -270,14 +270,14 @@ pub fn grid_over_tracks(tracks: &[TrackPoint], cell_size: f64) -> Result<GridGeo
 }
 
 /// Linear interpolation of the robot's position over a time-sorted pose list.
-struct PoseCursor<'a> {
+pub(super) struct PoseCursor<'a> {
     poses: &'a [Pose],
     max_gap: f64,
     i: usize,
 }
 
 impl<'a> PoseCursor<'a> {
-    fn new(poses: &'a [Pose], max_gap: f64) -> Self {
+    pub(super) fn new(poses: &'a [Pose], max_gap: f64) -> Self {
         Self {
             poses,
             max_gap,
@@ -286,7 +286,7 @@ impl<'a> PoseCursor<'a> {
     }
 
     /// Position at `t` for non-decreasing `t` across calls (amortised O(1)).
-    fn at_monotone(&mut self, t: f64) -> Option<Point> {
+    pub(super) fn at_monotone(&mut self, t: f64) -> Option<Point> {
         let p = self.poses;
         while self.i + 1 < p.len() && p[self.i + 1].t <= t {
             self.i += 1;
@@ -318,7 +318,7 @@ fn interpolate(p: &[Pose], i: usize, t: f64, max_gap: f64) -> Option<Point> {
     Some(Point::new(a.x, a.y).lerp(Point::new(b.x, b.y), f))
 }
 
-fn check_poses(poses: &[Pose]) -> Result<(), LearnError> {
+pub(super) fn check_poses(poses: &[Pose]) -> Result<(), LearnError> {
     if poses.is_empty() {
         return Err(LearnError::NoPoses);
     }

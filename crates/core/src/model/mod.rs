@@ -39,10 +39,14 @@
 //! ```
 
 mod field;
+pub mod found;
+mod found_learn;
 mod learn;
 mod tracks;
 
 pub use field::{RateField, for_each_disc_row};
+pub use found::{FoundField, FoundLayer, FoundParams};
+pub use found_learn::{FoundStats, learn_found_from_robot, learn_found_static};
 pub use learn::{
     LearnError, LearnParams, LearnStats, Pose, TrackPoint, free_cells, grid_over_tracks,
     learn_from_robot, learn_static,
@@ -337,6 +341,8 @@ pub struct PeopleModel {
     params: ModelParams,
     alpha: Vec<f64>,
     beta: Vec<f64>,
+    /// The found-person layer, when learned.
+    found: Option<FoundLayer>,
 }
 
 impl PeopleModel {
@@ -355,6 +361,7 @@ impl PeopleModel {
             params: *params,
             alpha: vec![params.alpha0; n],
             beta: vec![params.beta0; n],
+            found: None,
         })
     }
 
@@ -455,7 +462,43 @@ impl PeopleModel {
             params: *params,
             alpha,
             beta,
+            found: None,
         })
+    }
+
+    /// The found-person layer, when the model has one.
+    pub fn found(&self) -> Option<&FoundLayer> {
+        self.found.as_ref()
+    }
+
+    /// Sets the found-person layer.
+    ///
+    /// # Errors
+    /// [`ModelError::WrongLength`] when the layer's cells or bins differ from the model's.
+    pub fn set_found(&mut self, layer: FoundLayer) -> Result<(), ModelError> {
+        if layer.cells() != self.geometry.len() {
+            return Err(ModelError::WrongLength {
+                what: "found (cells)",
+                got: layer.cells(),
+                expected: self.geometry.len(),
+            });
+        }
+        found::check_bins(&layer, &self.bins)?;
+        self.found = Some(layer);
+        Ok(())
+    }
+
+    /// Removes the found-person layer.
+    pub fn clear_found(&mut self) {
+        self.found = None;
+    }
+
+    /// One bin of the found layer for the planner, when the model has one.
+    ///
+    /// # Panics
+    /// If `bin` is out of range.
+    pub fn found_field(&self, bin: usize) -> Option<FoundField> {
+        self.found.as_ref().map(|l| l.field(self.geometry, bin))
     }
 
     /// The grid of model cells.

@@ -26,7 +26,7 @@ use thiserror::Error;
 
 use crate::actions::{ActionParams, ReturnAction, SearchAction, WaitAction};
 use crate::grid::Point;
-use crate::model::RateField;
+use crate::model::{FoundField, PeopleModel, RateField};
 use crate::planning::{AStar, DistanceField, PlanError, PlannedPath, PlanningSpace, Snapped};
 use crate::tsp::{self, GaParams, OpenTsp};
 
@@ -158,10 +158,121 @@ impl From<Engine> for person_search_sbt::Engine {
 /// The most places a plan samples (2·3¹⁴ − 1 ≈ 9.6 million candidates).
 pub const MAX_PLACES: usize = 14;
 
+/// Which layer of the people model the planner uses (`[planner] rates`, `--rates`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RatesChoice {
+    /// The found-person layer when the model has one, else the occurrence layer (default).
+    #[default]
+    Auto,
+    /// The found-person layer (`docs/found-model.md`); an error when the model has none.
+    Found,
+    /// The paper's occurrence layer: λ summed over the disc, T′ = −ln(1 − p′)/μ_w.
+    Occurrence,
+}
+
+impl RatesChoice {
+    /// The configuration / command-line id.
+    pub fn id(self) -> &'static str {
+        match self {
+            RatesChoice::Auto => "auto",
+            RatesChoice::Found => "found",
+            RatesChoice::Occurrence => "occurrence",
+        }
+    }
+
+    /// The variant of an id.
+    pub fn from_id(id: &str) -> Option<Self> {
+        [
+            RatesChoice::Auto,
+            RatesChoice::Found,
+            RatesChoice::Occurrence,
+        ]
+        .into_iter()
+        .find(|c| c.id() == id)
+    }
+}
+
+/// One time bin of the model as the planner uses it: the occurrence rates, or the found-person
+/// layer.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanRates {
+    /// The paper's occurrence rates.
+    Occurrence(RateField),
+    /// The found-person layer.
+    Found(FoundField),
+}
+
+impl PlanRates {
+    /// Bin `bin` of `model` under `choice`.
+    ///
+    /// # Errors
+    /// [`PlannerError::NoFoundLayer`] for [`RatesChoice::Found`] and a model without the layer.
+    ///
+    /// # Panics
+    /// If `bin` is out of range.
+    pub fn of(model: &PeopleModel, bin: usize, choice: RatesChoice) -> Result<Self, PlannerError> {
+        match choice {
+            RatesChoice::Occurrence => Ok(PlanRates::Occurrence(model.rate_field(bin))),
+            RatesChoice::Found => model
+                .found_field(bin)
+                .map(PlanRates::Found)
+                .ok_or(PlannerError::NoFoundLayer),
+            RatesChoice::Auto => Ok(model.found_field(bin).map_or_else(
+                || PlanRates::Occurrence(model.rate_field(bin)),
+                PlanRates::Found,
+            )),
+        }
+    }
+
+    /// The rate field places are chosen by: the occurrence rates, or the found layer's scores.
+    pub fn field(&self) -> &RateField {
+        match self {
+            PlanRates::Occurrence(r) => r,
+            PlanRates::Found(f) => f.scores(),
+        }
+    }
+
+    /// The found-person layer, when planning on it.
+    pub fn found(&self) -> Option<&FoundField> {
+        match self {
+            PlanRates::Occurrence(_) => None,
+            PlanRates::Found(f) => Some(f),
+        }
+    }
+
+    /// `found` or `occurrence`.
+    pub fn layer(&self) -> &'static str {
+        match self {
+            PlanRates::Occurrence(_) => "occurrence",
+            PlanRates::Found(_) => "found",
+        }
+    }
+
+    /// The planning context of a help location on these rates.
+    ///
+    /// # Errors
+    /// As [`HelpContext::new`] and [`HelpContext::with_found`].
+    pub fn context<'a>(
+        &'a self,
+        space: &'a PlanningSpace,
+        help: Point,
+        params: &'a PlannerParams,
+    ) -> Result<HelpContext<'a>, PlannerError> {
+        match self {
+            PlanRates::Occurrence(r) => HelpContext::new(space, r, help, params),
+            PlanRates::Found(f) => HelpContext::with_found(space, f, help, params),
+        }
+    }
+}
+
 /// Parameters of planning (paper §V defaults), plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
+    /// Which layer of the model to plan on (default: auto, the found-person layer when the
+    /// model has one).
+    pub rates: RatesChoice,
     /// Action parameters (r, p′, Δt, l_fail, v̄, t_max).
     pub actions: ActionParams,
     /// Number of places n to sample (default: 6).
@@ -182,6 +293,7 @@ pub struct PlannerParams {
 impl Default for PlannerParams {
     fn default() -> Self {
         Self {
+            rates: RatesChoice::Auto,
             actions: ActionParams::default(),
             places: 6,
             n_lambda: 50,
@@ -265,6 +377,12 @@ pub enum PlannerError {
     /// The TSP solver failed.
     #[error("place order: {0}")]
     Tsp(tsp::TspError),
+    /// Planning on the found-person layer was asked for, but the model has none.
+    #[error(
+        "the model has no found-person layer (learn the model again with `learn`, or plan with \
+         --rates occurrence)"
+    )]
+    NoFoundLayer,
 }
 
 /// A place of a plan: index 0 is the help location.
@@ -325,6 +443,7 @@ impl SearchTree {
 pub struct HelpContext<'a> {
     space: &'a PlanningSpace,
     rates: &'a RateField,
+    found: Option<&'a FoundField>,
     params: &'a PlannerParams,
     help: Snapped,
     requested: Point,
@@ -344,6 +463,41 @@ impl<'a> HelpContext<'a> {
     pub fn new(
         space: &'a PlanningSpace,
         rates: &'a RateField,
+        help: Point,
+        params: &'a PlannerParams,
+    ) -> Result<Self, PlannerError> {
+        Self::build(space, rates, None, help, params)
+    }
+
+    /// Prepares planning on the found-person layer: places are ranked by the layer's scores,
+    /// waits and searches use its laws (`docs/found-model.md`).
+    ///
+    /// # Errors
+    /// As [`Self::new`], and a detection radius that differs from the one the layer was learned
+    /// with.
+    pub fn with_found(
+        space: &'a PlanningSpace,
+        found: &'a FoundField,
+        help: Point,
+        params: &'a PlannerParams,
+    ) -> Result<Self, PlannerError> {
+        let (r_model, r_plan) = (
+            found.params().detection_radius,
+            params.actions.detection_radius,
+        );
+        if (r_model - r_plan).abs() > 1e-9 {
+            return Err(PlannerError::Params(format!(
+                "detection_radius = {r_plan} m, but the model's found-person layer was learned for \
+                 r = {r_model} m (learn again with that r, or plan with --rates occurrence)"
+            )));
+        }
+        Self::build(space, found.scores(), Some(found), help, params)
+    }
+
+    fn build(
+        space: &'a PlanningSpace,
+        rates: &'a RateField,
+        found: Option<&'a FoundField>,
         help: Point,
         params: &'a PlannerParams,
     ) -> Result<Self, PlannerError> {
@@ -373,6 +527,7 @@ impl<'a> HelpContext<'a> {
         Ok(Self {
             space,
             rates,
+            found,
             params,
             help: snapped,
             requested: help,
@@ -408,9 +563,14 @@ impl<'a> HelpContext<'a> {
         self.params
     }
 
-    /// The rate field.
+    /// The rate field: the occurrence rates, or the found-person layer's scores.
     pub fn rates(&self) -> &RateField {
         self.rates
+    }
+
+    /// The found-person layer the actions use, when planning on it.
+    pub fn found(&self) -> Option<&FoundField> {
+        self.found
     }
 
     /// The planning space.
@@ -742,7 +902,10 @@ impl ActionSet {
         let waits = places
             .iter()
             .enumerate()
-            .map(|(k, pl)| WaitAction::new(k, pl.point, ctx.rates, &params, pl.distance))
+            .map(|(k, pl)| match ctx.found {
+                Some(f) => WaitAction::found(k, pl.point, f, &params, pl.distance),
+                None => WaitAction::new(k, pl.point, ctx.rates, &params, pl.distance),
+            })
             .collect();
         let mut set = Self {
             places,
@@ -793,9 +956,11 @@ impl ActionSet {
         let n = self.places.len();
         if self.searches[from * n + to].is_none() {
             let pts = self.path(from, to);
-            let s = SearchAction::new(from, to, &pts, ctx.rates, &self.params, &|q| {
-                ctx.distance_to_help(q)
-            });
+            let dist = |q| ctx.distance_to_help(q);
+            let s = match ctx.found {
+                Some(f) => SearchAction::found(from, to, &pts, f, &self.params, &dist),
+                None => SearchAction::new(from, to, &pts, ctx.rates, &self.params, &dist),
+            };
             self.searches[from * n + to] = Some(s);
         }
     }

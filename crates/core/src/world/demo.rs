@@ -6,9 +6,10 @@ use super::rates::RateParams;
 use super::truth::Truth;
 use super::{World, WorldError};
 use crate::model::{
-    LearnError, LearnParams, LearnStats, ModelError, ModelParams, PeopleModel, Pose, TrackPoint,
-    free_cells, learn_from_robot,
+    FoundParams, FoundStats, LearnError, LearnParams, LearnStats, ModelError, ModelParams,
+    PeopleModel, Pose, TrackPoint, free_cells, learn_found_from_robot, learn_from_robot,
 };
+use crate::sight::{Sight, Sightlines};
 
 /// Largest number of patrol days (a year).
 pub const MAX_DAYS: usize = 366;
@@ -98,6 +99,27 @@ impl Demo {
         let tracks: Vec<TrackPoint> = self.tracks().copied().collect();
         let stats = learn_from_robot(&mut m, &free, &poses, &tracks, learn, &mut |_, _| {})?;
         Ok((m, stats))
+    }
+
+    /// [`Self::learn_model`] with the found-person layer learned from the same logs (walls
+    /// block the view, as for the patrol's perception and the simulator).
+    ///
+    /// # Errors
+    /// Invalid model, learning or found-layer parameters.
+    pub fn learn_model_with_found(
+        &self,
+        model: &ModelParams,
+        learn: &LearnParams,
+        found: &FoundParams,
+    ) -> Result<(PeopleModel, LearnStats, FoundStats), DemoLearnError> {
+        let (mut m, stats) = self.learn_model(model, learn)?;
+        let grid = self.world.grid();
+        let free = free_cells(grid, m.geometry());
+        let poses: Vec<Pose> = self.poses().copied().collect();
+        let tracks: Vec<TrackPoint> = self.tracks().copied().collect();
+        let sight = Sightlines::new(grid, Sight::Walls);
+        let f = learn_found_from_robot(&mut m, &sight, &free, &poses, &tracks, learn, found)?;
+        Ok((m, stats, f))
     }
 }
 

@@ -1,0 +1,650 @@
+//! Learning the found-person layer ([`super::found`]) from a robot's logs or fixed sensors
+//! (`docs/found-model.md` derives the estimators and lists their assumptions).
+//!
+//! 1. **Watches.** On the learner's step grid (Δσ, shifted time as in [`super::learn`]), a
+//!    model cell is *watched* during step k when its whole detection zone was in view of the
+//!    observer: for a robot, its centre lies within `training_range − r` of the robot's pose
+//!    at the step's middle and every point of the zone (the centre and 16 points at r/2 and r,
+//!    as far as they are in view from the centre) is in line of sight from the robot; for a
+//!    fixed sensor, every point of the zone lies in a mask cell. Consecutive watched steps make
+//!    a watch.
+//! 2. **Tracks** are replayed on a grid of [`FoundParams::sample`] seconds, linearly
+//!    interpolated between points at most [`FoundParams::max_gap`] apart (longer gaps: the
+//!    person is not seen).
+//! 3. **Waiting.** For every cell, the *visibility runs* of every track relative to a virtual
+//!    observer at the cell's centre (within r and in line of sight, sample after sample). A run
+//!    of at least τ starting at s inside a watch, at least `lead` after the watch began and τ
+//!    before it ends, is an arrival. Arrival times u at which some run covers [u, u + τ] are
+//!    "someone findable is there". Exposure: the same eligible part of every watch.
+//! 4. **Searching.** For every cell, heading and step k, a virtual robot crosses the cell's
+//!    centre at the step's middle u_c at v̄; the pass is usable when every cell the virtual
+//!    robot is in over [u_c − H, u_c + h] (H = h + τ + lead) was watched at that time. A track
+//!    whose visibility run relative to the moving virtual robot first reaches τ within
+//!    [u_c − h, u_c + h] is one find; every usable pass adds 2h seconds of exposure.
+//!
+//! Every count goes to the time bin of the step it falls in, as in the occurrence layer.
+
+use std::collections::HashMap;
+
+use super::PeopleModel;
+use super::field::for_each_disc_row;
+use super::found::{FoundLayer, FoundParams, HEADINGS, heading_vector};
+use super::learn::{LearnError, LearnParams, Pose, PoseCursor, TrackPoint, check_poses};
+use crate::grid::{GridGeometry, Point};
+use crate::sight::Sightlines;
+
+/// What learning the found layer did (for the command's report).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct FoundStats {
+    /// Tracks replayed.
+    pub tracks: usize,
+    /// Cell-seconds of waiting exposure.
+    pub wait_exposure: f64,
+    /// Arrivals counted.
+    pub arrivals: f64,
+    /// Search finds counted.
+    pub search_finds: f64,
+    /// Cells observed for waiting in at least one bin.
+    pub observed_cells: usize,
+}
+
+/// Watched step intervals `[a, b]` (inclusive, absolute step indices) of every model cell.
+type Watches = Vec<Vec<(i64, i64)>>;
+
+/// The learner's inputs shared by the robot and static cases.
+struct Setup<'a> {
+    model: &'a PeopleModel,
+    sight: &'a Sightlines,
+    free: &'a [bool],
+    learn: &'a LearnParams,
+    found: &'a FoundParams,
+}
+
+/// The zone points of every cell: its centre and 16 points at r/2 and r, those in view from
+/// the centre.
+fn zone_points(g: &GridGeometry, sight: &Sightlines, r: f64) -> Vec<Vec<Point>> {
+    (0..g.len())
+        .map(|c| {
+            let centre = g.index_centre(c);
+            let mut pts = vec![centre];
+            for rho in [0.5, 1.0] {
+                for d in 0..HEADINGS {
+                    let a = d as f64 * std::f64::consts::FRAC_PI_4;
+                    let p = Point::new(centre.x + rho * r * a.cos(), centre.y + rho * r * a.sin());
+                    if sight.line_of_sight(centre, p) {
+                        pts.push(p);
+                    }
+                }
+            }
+            pts
+        })
+        .collect()
+}
+
+fn push_step(w: &mut Vec<(i64, i64)>, k: i64) {
+    match w.last_mut() {
+        Some(last) if last.1 + 1 == k => last.1 = k,
+        _ => w.push((k, k)),
+    }
+}
+
+/// Learns the found layer from a mobile robot's logs and stores it in `model` (replacing any
+/// found layer it had). `sight` holds the map's sight lines (what blocks the view), `free` the
+/// model cells in free space.
+///
+/// # Errors
+/// Invalid parameters, no poses, a non-finite or unsorted pose, a bad track point, or a mask of
+/// the wrong length.
+pub fn learn_found_from_robot(
+    model: &mut PeopleModel,
+    sight: &Sightlines,
+    free: &[bool],
+    poses: &[Pose],
+    tracks: &[TrackPoint],
+    learn: &LearnParams,
+    found: &FoundParams,
+) -> Result<FoundStats, LearnError> {
+    learn.validate()?;
+    found.validate().map_err(LearnError::Param)?;
+    check_len(model, free)?;
+    check_poses(poses)?;
+    let g = *model.geometry();
+    let r = found.detection_radius;
+    let reach = learn.training_range - r;
+    let zones = zone_points(&g, sight, r);
+    let (k0, k1) = step_span(poses[0].t, poses[poses.len() - 1].t, learn)?;
+    let mut watches: Watches = vec![Vec::new(); g.len()];
+    let mut cursor = PoseCursor::new(poses, learn.max_pose_gap);
+    let mut cache: HashMap<(i64, i64, usize), bool> = HashMap::new();
+    let q = 0.25;
+    if reach >= 0.0 {
+        for k in k0..=k1 {
+            let middle = (k as f64 + 0.5) * learn.step - learn.time_offset;
+            let Some(robot) = cursor.at_monotone(middle) else {
+                continue;
+            };
+            let key = ((robot.x / q).floor() as i64, (robot.y / q).floor() as i64);
+            for_each_disc_row(&g, robot, reach, |j, lo, hi| {
+                for c in j * g.width() + lo..=j * g.width() + hi {
+                    if !free[c] {
+                        continue;
+                    }
+                    let seen = *cache
+                        .entry((key.0, key.1, c))
+                        .or_insert_with(|| zones[c].iter().all(|&z| sight.line_of_sight(robot, z)));
+                    if seen {
+                        push_step(&mut watches[c], k);
+                    }
+                }
+            });
+        }
+    }
+    let setup = Setup {
+        model,
+        sight,
+        free,
+        learn,
+        found,
+    };
+    let (layer, stats) = count(&setup, &watches, tracks)?;
+    model.set_found(layer).map_err(LearnError::Param)?;
+    Ok(stats)
+}
+
+/// Learns the found layer from fixed sensors (every step of `span`, default the tracks' first
+/// to last time, watches the cells whose whole zone lies in `mask`) and stores it in `model`.
+///
+/// # Errors
+/// Invalid parameters, a mask of the wrong length, no tracks and no span, or a bad track point.
+pub fn learn_found_static(
+    model: &mut PeopleModel,
+    sight: &Sightlines,
+    mask: &[bool],
+    tracks: &[TrackPoint],
+    span: Option<(f64, f64)>,
+    learn: &LearnParams,
+    found: &FoundParams,
+) -> Result<FoundStats, LearnError> {
+    learn.validate()?;
+    found.validate().map_err(LearnError::Param)?;
+    check_len(model, mask)?;
+    let g = *model.geometry();
+    let (start, end) = match span {
+        Some((s, e)) => {
+            if !(s.is_finite() && e.is_finite() && s <= e) {
+                return Err(LearnError::BadSpan { start: s, end: e });
+            }
+            (s, e)
+        }
+        None => {
+            if tracks.is_empty() {
+                return Err(LearnError::NoSpan);
+            }
+            if let Some(k) = tracks.iter().position(|p| !p.t.is_finite()) {
+                return Err(LearnError::BadTrackPoint { index: k });
+            }
+            let lo = tracks.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
+            let hi = tracks.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
+        }
+    };
+    let (k0, k1) = step_span(start, end, learn)?;
+    let zones = zone_points(&g, sight, found.detection_radius);
+    let watches: Watches = (0..g.len())
+        .map(|c| {
+            let inside = mask[c]
+                && zones[c]
+                    .iter()
+                    .all(|&z| g.index_of(z).is_some_and(|m| mask[m]));
+            if inside { vec![(k0, k1)] } else { Vec::new() }
+        })
+        .collect();
+    let setup = Setup {
+        model,
+        sight,
+        free: mask,
+        learn,
+        found,
+    };
+    let (layer, stats) = count(&setup, &watches, tracks)?;
+    model.set_found(layer).map_err(LearnError::Param)?;
+    Ok(stats)
+}
+
+fn check_len(model: &PeopleModel, mask: &[bool]) -> Result<(), LearnError> {
+    if mask.len() == model.cell_count() {
+        Ok(())
+    } else {
+        Err(LearnError::MaskLength {
+            got: mask.len(),
+            expected: model.cell_count(),
+        })
+    }
+}
+
+fn step_span(first: f64, last: f64, learn: &LearnParams) -> Result<(i64, i64), LearnError> {
+    let k = |t: f64| ((t + learn.time_offset) / learn.step).floor();
+    let (a, b) = (k(first), k(last));
+    let n = b - a + 1.0;
+    if !(n.is_finite() && n <= (1u64 << 40) as f64) {
+        return Err(LearnError::TooManySteps { steps: n });
+    }
+    Ok((a as i64, b as i64))
+}
+
+/// Whether step `k` lies in one of the sorted, disjoint intervals.
+fn contains(w: &[(i64, i64)], k: i64) -> bool {
+    let i = w.partition_point(|iv| iv.1 < k);
+    i < w.len() && w[i].0 <= k
+}
+
+/// Intersection of two sorted interval lists.
+fn intersect(a: &[(i64, i64)], b: &[(i64, i64)]) -> Vec<(i64, i64)> {
+    let (mut i, mut j) = (0, 0);
+    let mut out = Vec::new();
+    while i < a.len() && j < b.len() {
+        let lo = a[i].0.max(b[j].0);
+        let hi = a[i].1.min(b[j].1);
+        if lo <= hi {
+            out.push((lo, hi));
+        }
+        if a[i].1 < b[j].1 {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    out
+}
+
+/// One track resampled on the replay grid: sample index of the first sample, positions (None
+/// across gaps).
+struct Resampled {
+    first: i64,
+    points: Vec<Option<Point>>,
+}
+
+impl Resampled {
+    fn at(&self, m: i64) -> Option<Point> {
+        let i = m - self.first;
+        if i < 0 {
+            return None;
+        }
+        self.points.get(i as usize).copied().flatten()
+    }
+
+    fn last(&self) -> i64 {
+        self.first + self.points.len() as i64 - 1
+    }
+}
+
+/// The tracks grouped by id (id order, each in time order), in shifted time, resampled.
+fn resample(
+    tracks: &[TrackPoint],
+    learn: &LearnParams,
+    found: &FoundParams,
+) -> Result<Vec<Resampled>, LearnError> {
+    if let Some(k) = tracks
+        .iter()
+        .position(|p| !(p.t.is_finite() && p.x.is_finite() && p.y.is_finite()))
+    {
+        return Err(LearnError::BadTrackPoint { index: k });
+    }
+    let mut order: Vec<usize> = (0..tracks.len()).collect();
+    order.sort_by_key(|&k| tracks[k].track);
+    let dt = found.sample;
+    let mut raw: Vec<Vec<&TrackPoint>> = Vec::new();
+    let mut start = 0;
+    while start < order.len() {
+        let id = tracks[order[start]].track;
+        let mut end = start + 1;
+        while end < order.len() && tracks[order[end]].track == id {
+            end += 1;
+        }
+        let pts: Vec<&TrackPoint> = order[start..end].iter().map(|&k| &tracks[k]).collect();
+        for (n, w) in pts.windows(2).enumerate() {
+            if w[1].t < w[0].t {
+                return Err(LearnError::UnsortedTrack {
+                    track: id,
+                    index: order[start + n + 1],
+                });
+            }
+        }
+        start = end;
+        raw.push(pts);
+    }
+    let chains = stitch(raw, found);
+    let mut out = Vec::new();
+    for pts in chains {
+        let t = |p: &TrackPoint| p.t + learn.time_offset;
+        let (t0, t1) = (t(pts[0]), t(pts[pts.len() - 1]));
+        let (m0, m1) = ((t0 / dt).ceil() as i64, (t1 / dt).floor() as i64);
+        if m1 < m0 || m1 - m0 > 10_000_000 {
+            continue;
+        }
+        let mut points = Vec::with_capacity((m1 - m0 + 1) as usize);
+        let mut i = 0;
+        for m in m0..=m1 {
+            let s = m as f64 * dt;
+            while i + 1 < pts.len() && t(pts[i + 1]) <= s {
+                i += 1;
+            }
+            let a = pts[i];
+            let p = if i + 1 >= pts.len() || t(a) == s {
+                Some(Point::new(a.x, a.y))
+            } else {
+                let b = pts[i + 1];
+                let (ta, tb) = (t(a), t(b));
+                let bridged = a.track != b.track;
+                if tb - ta > found.max_gap && !bridged {
+                    None
+                } else {
+                    let f = if tb > ta { (s - ta) / (tb - ta) } else { 0.0 };
+                    Some(Point::new(a.x, a.y).lerp(Point::new(b.x, b.y), f))
+                }
+            };
+            points.push(p);
+        }
+        out.push(Resampled { first: m0, points });
+    }
+    Ok(out)
+}
+
+/// Joins tracks into chains (see [`FoundParams::join_gap`]): in order of start time, a track
+/// continues the chain whose last track ended closest before it (at most `join_gap` earlier,
+/// within `join_distance`); ties go to the earlier chain. Gaps inside a chain are bridged.
+fn stitch<'a>(mut raw: Vec<Vec<&'a TrackPoint>>, found: &FoundParams) -> Vec<Vec<&'a TrackPoint>> {
+    raw.sort_by(|a, b| a[0].t.total_cmp(&b[0].t).then(a[0].track.cmp(&b[0].track)));
+    if found.join_gap <= 0.0 {
+        return raw;
+    }
+    let mut chains: Vec<Vec<&'a TrackPoint>> = Vec::new();
+    // Chains that may still be continued: (end time, chain index), by end time.
+    let mut open: Vec<(f64, usize)> = Vec::new();
+    for tr in raw {
+        let (t0, p0) = (tr[0].t, Point::new(tr[0].x, tr[0].y));
+        open.retain(|&(end, _)| end >= t0 - found.join_gap);
+        let best = open
+            .iter()
+            .enumerate()
+            .filter(|(_, (end, c))| {
+                let last = chains[*c][chains[*c].len() - 1];
+                *end <= t0 && Point::new(last.x, last.y).distance(p0) <= found.join_distance
+            })
+            .max_by(|a, b| a.1.0.total_cmp(&b.1.0).then(b.1.1.cmp(&a.1.1)))
+            .map(|(i, _)| i);
+        let end = tr[tr.len() - 1].t;
+        match best {
+            Some(i) => {
+                let c = open[i].1;
+                chains[c].extend(tr);
+                open[i].0 = end;
+            }
+            None => {
+                chains.push(tr);
+                open.push((end, chains.len() - 1));
+            }
+        }
+    }
+    chains
+}
+
+fn count(
+    s: &Setup<'_>,
+    watches: &Watches,
+    tracks: &[TrackPoint],
+) -> Result<(FoundLayer, FoundStats), LearnError> {
+    let g = *s.model.geometry();
+    let bins = *s.model.bins();
+    let (f, l) = (s.found, s.learn);
+    let mut layer = FoundLayer::new(*f, g.len(), bins.count()).map_err(LearnError::Param)?;
+    let ds = l.step;
+    let tau = f.confirm_time;
+    let r = f.detection_radius;
+    let r2 = r * r;
+    let bin_of_step = |k: i64| bins.bin_of(k as f64 * ds);
+    let step_of = |t: f64| (t / ds).floor() as i64;
+    let eps = 1e-9;
+    let tracks = resample(tracks, l, f)?;
+    let dt = f.sample;
+    let mut stats = FoundStats {
+        tracks: tracks.len(),
+        ..FoundStats::default()
+    };
+    // Waiting. F(u) = 1 when some person has been visible from the cell's centre throughout
+    // [u − τ, u]: a run [s, e] of at least τ makes F = 1 on [s + τ, e].
+    let mut on: Vec<Vec<(f64, f64, bool)>> = vec![Vec::new(); g.len()];
+    let w = g.width();
+    for tr in &tracks {
+        // Open runs: cell -> (start sample, last visible sample).
+        let mut open: HashMap<usize, (i64, i64)> = HashMap::new();
+        let mut seen: Vec<usize> = Vec::new();
+        // A person arrives at a cell once per visit: only the first run of a (stitched) track
+        // at a cell can be an arrival (position noise makes someone sitting at the edge of the
+        // disc drop out of it and come back), and only when the track began outside the disc
+        // (one that begins inside it is a person the tracker (re)acquired, not an arrival).
+        // Every run counts as presence.
+        let first = tr.points.iter().flatten().next().copied();
+        let mut arrived: Vec<usize> = Vec::new();
+        let mut close = |c: usize, (a, b): (i64, i64)| {
+            let (start, last) = (a as f64 * dt, b as f64 * dt);
+            if last - start + eps >= tau {
+                let entered = !arrived.contains(&c)
+                    && first.is_none_or(|p| p.distance_sq(g.index_centre(c)) > r2);
+                arrived.push(c);
+                on[c].push((start + tau, last, entered));
+            }
+        };
+        for m in tr.first..=tr.last() {
+            seen.clear();
+            if let Some(x) = tr.at(m) {
+                for_each_disc_row(&g, x, r, |j, lo, hi| {
+                    for c in j * w + lo..=j * w + hi {
+                        if s.free[c] && s.sight.line_of_sight(g.index_centre(c), x) {
+                            seen.push(c);
+                        }
+                    }
+                });
+            }
+            let mut ended: Vec<(usize, (i64, i64))> = open
+                .iter()
+                .filter(|(c, run)| !seen.contains(c) && (m - run.1) as f64 * dt > f.flicker + eps)
+                .map(|(&c, &run)| (c, run))
+                .collect();
+            ended.sort_unstable();
+            for (c, run) in ended {
+                open.remove(&c);
+                close(c, run);
+            }
+            for &c in &seen {
+                open.entry(c).and_modify(|run| run.1 = m).or_insert((m, m));
+            }
+        }
+        let mut rest: Vec<(usize, (i64, i64))> = open.into_iter().collect();
+        rest.sort_unstable();
+        for (c, run) in rest {
+            close(c, run);
+        }
+    }
+    // Per watch [w0, w1]: the eligible times U = [w0 + lead + τ, w1] (F there depends only on
+    // what was watched); exposure |U|, present-seconds |U ∩ {F = 1}|, arrivals = the times F
+    // turns on inside U.
+    for (c, spans) in on.iter_mut().enumerate() {
+        spans.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.2.cmp(&a.2)));
+        let mut merged: Vec<(f64, f64, bool)> = Vec::new();
+        for &(a, b, entered) in spans.iter() {
+            match merged.last_mut() {
+                Some(last) if a <= last.1 + 1e-9 => last.1 = last.1.max(b),
+                _ => merged.push((a, b, entered)),
+            }
+        }
+        for &(wa, wb) in &watches[c] {
+            let (lo, hi) = (wa as f64 * ds + f.lead + tau, (wb + 1) as f64 * ds);
+            add_span(lo, hi, ds, |k, secs| {
+                layer.at_mut(c, bin_of_step(k)).wait_exposure += secs;
+            });
+            for &(a, b, entered) in &merged {
+                if b < lo || a > hi {
+                    continue;
+                }
+                add_span(a.max(lo), b.min(hi), ds, |k, secs| {
+                    layer.at_mut(c, bin_of_step(k)).wait_present += secs;
+                });
+                if entered && a > lo && a <= hi {
+                    layer.at_mut(c, bin_of_step(step_of(a))).wait_n += 1.0;
+                }
+            }
+        }
+    }
+    // Searching.
+    let h = f.half_crossing(g.resolution());
+    let big_h = h + tau + f.lead;
+    let back = (big_h / ds).ceil() as i64;
+    let ahead = (h / ds).ceil() as i64;
+    // Usable passes of every (cell, heading): the intersection of the shifted watches of the
+    // cells the virtual robot is in.
+    let mut usable: Vec<Vec<(i64, i64)>> = vec![Vec::new(); g.len() * HEADINGS];
+    for c in 0..g.len() {
+        if watches[c].is_empty() {
+            continue;
+        }
+        let centre = g.index_centre(c);
+        for d in 0..HEADINGS {
+            let (ux, uy) = grid_heading(&g, d);
+            let mut acc: Option<Vec<(i64, i64)>> = None;
+            let mut ok = true;
+            for j in -back..=ahead {
+                let off = j as f64 * ds * f.speed;
+                let p = Point::new(centre.x + off * ux, centre.y + off * uy);
+                let Some(cj) = g.index_of(p) else {
+                    ok = false;
+                    break;
+                };
+                if !s.free[cj] {
+                    ok = false;
+                    break;
+                }
+                let shifted: Vec<(i64, i64)> =
+                    watches[cj].iter().map(|&(a, b)| (a - j, b - j)).collect();
+                acc = Some(match acc {
+                    None => shifted,
+                    Some(prev) => intersect(&prev, &shifted),
+                });
+                if acc.as_ref().is_some_and(Vec::is_empty) {
+                    break;
+                }
+            }
+            if !ok {
+                continue;
+            }
+            let list = acc.unwrap_or_default();
+            for &(a, b) in &list {
+                for k in a..=b {
+                    layer.at_mut(c, bin_of_step(k)).search_exposure[d] += 2.0 * h;
+                }
+            }
+            usable[c * HEADINGS + d] = list;
+        }
+    }
+    let reach = r + f.speed * h;
+    let mut cands: Vec<usize> = Vec::new();
+    for tr in &tracks {
+        let (ta, tb) = (tr.first as f64 * dt, tr.last() as f64 * dt);
+        // Passes whose counting window [u_c − h, u_c + h] overlaps the track.
+        let k_lo = step_of(ta - h - 0.5 * ds);
+        let k_hi = step_of(tb + h);
+        for k in k_lo..=k_hi {
+            let uc = (k as f64 + 0.5) * ds;
+            let (m_lo, m_hi) = (
+                ((uc - big_h) / dt).ceil() as i64,
+                ((uc + h) / dt).floor() as i64,
+            );
+            cands.clear();
+            let (c_lo, c_hi) = (((uc - h) / dt).ceil() as i64, m_hi);
+            for m in c_lo..=c_hi {
+                if let Some(x) = tr.at(m) {
+                    for_each_disc_row(&g, x, reach, |j, lo, hi| {
+                        cands.extend(j * w + lo..=j * w + hi);
+                    });
+                }
+            }
+            if cands.is_empty() {
+                continue;
+            }
+            cands.sort_unstable();
+            cands.dedup();
+            for &c in &cands {
+                let centre = g.index_centre(c);
+                for d in 0..HEADINGS {
+                    if !contains(&usable[c * HEADINGS + d], k) {
+                        continue;
+                    }
+                    let (ux, uy) = grid_heading(&g, d);
+                    let mut run: Option<f64> = None;
+                    let mut last_seen = f64::NEG_INFINITY;
+                    for m in m_lo..=m_hi {
+                        let u = m as f64 * dt;
+                        let off = (u - uc) * f.speed;
+                        let q = Point::new(centre.x + off * ux, centre.y + off * uy);
+                        let visible = tr
+                            .at(m)
+                            .is_some_and(|x| x.distance_sq(q) <= r2 && s.sight.line_of_sight(q, x));
+                        if !visible {
+                            if u - last_seen > f.flicker + eps {
+                                run = None;
+                            }
+                            continue;
+                        }
+                        last_seen = u;
+                        let since = *run.get_or_insert(u);
+                        if u - since + eps >= tau {
+                            if u >= uc - h - eps {
+                                layer.at_mut(c, bin_of_step(k)).search_n[d] += 1.0;
+                                stats.search_finds += 1.0;
+                            }
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for b in 0..bins.count() {
+        for c in 0..g.len() {
+            let x = layer.at(c, b);
+            stats.arrivals += x.wait_n;
+            stats.wait_exposure += x.wait_exposure;
+        }
+    }
+    stats.observed_cells = (0..g.len())
+        .filter(|&c| (0..bins.count()).any(|b| layer.wait(c, b).observed))
+        .count();
+    Ok((layer, stats))
+}
+
+/// The unit vector of heading `d` in the world frame of grid `g` (headings are in the grid's
+/// own frame).
+fn grid_heading(g: &GridGeometry, d: usize) -> (f64, f64) {
+    let (x, y) = heading_vector(d);
+    let yaw = g.frame().yaw_to_world(y.atan2(x));
+    (yaw.cos(), yaw.sin())
+}
+
+/// Calls `add(step, seconds)` for the part of `[lo, hi]` in every step of length `ds`.
+fn add_span(lo: f64, hi: f64, ds: f64, mut add: impl FnMut(i64, f64)) {
+    if !(hi > lo) {
+        return;
+    }
+    let mut k = (lo / ds).floor() as i64;
+    loop {
+        let (a, b) = (k as f64 * ds, (k + 1) as f64 * ds);
+        let part = hi.min(b) - lo.max(a);
+        if part > 0.0 {
+            add(k, part);
+        }
+        if b >= hi {
+            break;
+        }
+        k += 1;
+    }
+}
