@@ -1,4 +1,5 @@
-//! Small descriptive statistics used by the evaluation and trial reports.
+//! Small descriptive statistics used by the evaluation and trial reports: summaries and
+//! quantiles, Spearman correlation, binomial (Wilson score) intervals and the Brier score.
 
 use serde::Serialize;
 
@@ -128,6 +129,66 @@ fn pearson(a: &[f64], b: &[f64]) -> Option<f64> {
     (saa > 0.0 && sbb > 0.0).then(|| sab / (saa * sbb).sqrt())
 }
 
+/// The standard normal quantile z with P(|Z| ≤ z) = 0.95 (two-sided 95 %).
+pub const Z_95: f64 = 1.959_963_984_540_054;
+
+/// The standard normal quantile z with P(|Z| ≤ z) = 0.99 (two-sided 99 %).
+pub const Z_99: f64 = 2.575_829_303_548_900_4;
+
+/// A closed interval `[lo, hi]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl Interval {
+    /// Whether `v` lies in `[lo, hi]`.
+    pub fn contains(&self, v: f64) -> bool {
+        self.lo <= v && v <= self.hi
+    }
+}
+
+/// The Wilson score interval of a binomial proportion: `successes` of `n` trials, two-sided
+/// with normal quantile `z` ([`Z_95`], [`Z_99`]); without continuity correction (R's
+/// `prop.test(k, n, correct = FALSE)`, Newcombe 1998 method 3). It stays inside [0, 1] and is
+/// not degenerate at 0 or n successes. `None` when `n = 0` or `successes > n`.
+pub fn wilson_interval(successes: usize, n: usize, z: f64) -> Option<Interval> {
+    if n == 0 || successes > n {
+        return None;
+    }
+    let n_f = n as f64;
+    let p = successes as f64 / n_f;
+    let z2 = z * z;
+    let d = 1.0 + z2 / n_f;
+    let centre = (p + z2 / (2.0 * n_f)) / d;
+    let half = z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / d;
+    // The ends are exactly 0 and 1 at 0 and n successes (not a rounding error away).
+    let lo = if successes == 0 { 0.0 } else { centre - half };
+    let hi = if successes == n { 1.0 } else { centre + half };
+    Some(Interval {
+        lo: lo.clamp(0.0, 1.0),
+        hi: hi.clamp(0.0, 1.0),
+    })
+}
+
+/// The Brier score of probability forecasts against binary outcomes: the mean of
+/// (p − o)² with o = 1 for an outcome that happened. `None` for no forecasts or unequal
+/// lengths.
+pub fn brier_score(forecasts: &[f64], outcomes: &[bool]) -> Option<f64> {
+    if forecasts.is_empty() || forecasts.len() != outcomes.len() {
+        return None;
+    }
+    let sum: f64 = forecasts
+        .iter()
+        .zip(outcomes)
+        .map(|(&p, &o)| (p - f64::from(u8::from(o))).powi(2))
+        .sum();
+    Some(sum / forecasts.len() as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,5 +219,45 @@ mod tests {
         let r = spearman(&[1.0, 2.0, 2.0, 3.0], &[1.0, 3.0, 2.0, 4.0]).unwrap();
         assert!((r - 0.948_683_298_050_513_8).abs() < 1e-12);
         assert!(spearman(&[1.0, 1.0], &[1.0, 2.0]).is_none());
+    }
+
+    #[test]
+    fn wilson_intervals_match_published_values() {
+        // Newcombe (1998), Statistics in Medicine 17, Table I, method 3 (Wilson score without
+        // continuity correction), 95 %, four decimals.
+        for (k, n, lo, hi) in [
+            (81, 263, 0.2553, 0.3662),
+            (15, 148, 0.0624, 0.1605),
+            (0, 20, 0.0, 0.1611),
+            (1, 29, 0.0061, 0.1718),
+        ] {
+            let i = wilson_interval(k, n, Z_95).unwrap();
+            assert!(
+                (i.lo - lo).abs() < 5e-5 && (i.hi - hi).abs() < 5e-5,
+                "{k}/{n}: {i:?}"
+            );
+        }
+        // R: prop.test(7, 10, correct = FALSE)$conf.int = 0.3967781 0.8922087.
+        let i = wilson_interval(7, 10, Z_95).unwrap();
+        assert!((i.lo - 0.396_778_1).abs() < 1e-7 && (i.hi - 0.892_208_7).abs() < 1e-7);
+        // 99 %: prop.test(7, 10, conf.level = 0.99, correct = FALSE) = 0.3200247 0.9204337.
+        let i = wilson_interval(7, 10, Z_99).unwrap();
+        assert!((i.lo - 0.320_024_7).abs() < 1e-7 && (i.hi - 0.920_433_7).abs() < 1e-7);
+        assert!(i.contains(0.7) && !i.contains(0.95));
+        // The ends at 0 and n successes are exact.
+        assert_eq!(wilson_interval(10, 10, Z_95).unwrap().hi, 1.0);
+        assert_eq!(wilson_interval(0, 10, Z_99).unwrap().lo, 0.0);
+        assert!(wilson_interval(0, 0, Z_95).is_none());
+        assert!(wilson_interval(3, 2, Z_95).is_none());
+    }
+
+    #[test]
+    fn brier_score_by_hand() {
+        // (0.9 − 1)² + (0.2 − 0)² + (0.5 − 1)² = 0.01 + 0.04 + 0.25 = 0.30, mean 0.1.
+        let b = brier_score(&[0.9, 0.2, 0.5], &[true, false, true]).unwrap();
+        assert!((b - 0.1).abs() < 1e-15);
+        assert_eq!(brier_score(&[1.0, 0.0], &[true, false]), Some(0.0));
+        assert!(brier_score(&[], &[]).is_none());
+        assert!(brier_score(&[0.5], &[true, false]).is_none());
     }
 }

@@ -820,6 +820,19 @@ fn trials_are_deterministic_whatever_the_thread_count() {
         }
         assert!(o.duration <= params.sim.max_time + 0.1 + 1e-9);
         assert!((0.0..=1.0).contains(&r.predicted.p_success));
+        // The curves at the checkpoints (the quarters of t_max): increasing, ending at
+        // p_s,T(t_max).
+        assert_eq!(one.checkpoints, [50.0, 100.0, 150.0, 200.0]);
+        for at in [&r.predicted_at, &r.exact_at] {
+            assert_eq!(at.len(), 4);
+            assert!(at.windows(2).all(|w| w[0] <= w[1]), "{at:?}");
+        }
+        assert_eq!(r.predicted_at[3], r.predicted.p_success);
+        assert_eq!(r.exact_at[3], r.exact.p_success);
+        assert_eq!(
+            r.returned_by(200.0),
+            o.success && o.duration <= 200.0 + 1e-6
+        );
     }
     // The busy side is easier: over both sides someone is found.
     let rows = summarize(&one, &params.strategies);
@@ -942,6 +955,13 @@ fn trials_refuse_bad_parameters() {
                 ..TrialParams::default()
             },
             "dt = 0.5",
+        ),
+        (
+            TrialParams {
+                checkpoints: vec![100.0, 250.0],
+                ..TrialParams::default()
+            },
+            "checkpoint 250 s is invalid (expected 0 < t <= t_max = 200 s)",
         ),
     ] {
         let e = run_trials(&inputs(&ok), &params, &|_, _| {}).unwrap_err();

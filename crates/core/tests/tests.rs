@@ -1,5 +1,6 @@
 //! Integration tests of the core library (one test binary).
 
+mod calibration;
 mod evaluate;
 mod execution;
 mod planner;

@@ -20,6 +20,8 @@
 //! - [`people`]: where the simulated people come from.
 //! - [`scripted`]: a scripted robot for conformance tests of the leaves.
 //! - [`trials`]: the field trials of the paper's Table I, in parallel and deterministic.
+//! - [`calibration`]: the trials' predictions against the realised outcomes (gaps, binomial
+//!   intervals, Brier scores, reliability bins).
 //!
 //! ```
 //! use person_search_core::execution::leaves::{SearchLeaf, WaitForPerson};
@@ -48,6 +50,7 @@
 //! assert_eq!(robot.0, 4.0);
 //! ```
 
+pub mod calibration;
 pub mod leaves;
 pub mod people;
 pub mod robot;

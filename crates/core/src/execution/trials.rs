@@ -23,6 +23,13 @@
 //! `start + offset` (a fixed offset, or uniform over the log's span), and the model is
 //! planned for the bin of that time unless a bin is given.
 //!
+//! # Checkpoints
+//! Every record keeps its plan's predicted p_s,T(t) under both engines at the checkpoint times
+//! [`TrialParams::checkpoints`] (by default the quarters of t_max: 50, 100, 150, 200 s for the
+//! paper's t_max = 200 s; t_max is always one of them), for comparing the predictions with the
+//! realised outcome "found and back at the help location by t" ([`RunRecord::returned_by`];
+//! see [`super::calibration`]).
+//!
 //! # Determinism
 //! Run i at place p draws its start time, plan seed and people from seeds derived from
 //! (seed, p, i), and each strategy's navigation failures from (seed, p, i, strategy); runs are
@@ -96,6 +103,37 @@ pub struct TrialParams {
     pub window: Option<(f64, f64)>,
     /// The simulated robot.
     pub sim: SimParams,
+    /// Times t (seconds, in (0, t_max]) at which every run's predicted p_s,T(t) is kept and
+    /// compared with the realised outcome; empty (the default): the quarters of t_max. They
+    /// are sorted, duplicates dropped, and t_max is added when missing
+    /// ([`TrialParams::checkpoint_times`]).
+    pub checkpoints: Vec<f64>,
+}
+
+impl TrialParams {
+    /// The checkpoint times for the planner's `t_max`: [`TrialParams::checkpoints`] sorted
+    /// without duplicates, with `t_max` added, or the quarters of `t_max` when none is given.
+    ///
+    /// # Errors
+    /// [`TrialError::Params`] when a checkpoint is not finite, not positive, or after `t_max`.
+    pub fn checkpoint_times(&self, t_max: f64) -> Result<Vec<f64>, TrialError> {
+        if self.checkpoints.is_empty() {
+            return Ok((1..=4).map(|k| t_max * f64::from(k) / 4.0).collect());
+        }
+        let mut v = Vec::with_capacity(self.checkpoints.len() + 1);
+        for &t in &self.checkpoints {
+            if !(t.is_finite() && t > 0.0 && t <= t_max) {
+                return Err(TrialError::Params(format!(
+                    "checkpoint {t} s is invalid (expected 0 < t <= t_max = {t_max} s)"
+                )));
+            }
+            v.push(t);
+        }
+        v.push(t_max);
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        Ok(v)
+    }
 }
 
 impl Default for TrialParams {
@@ -109,6 +147,7 @@ impl Default for TrialParams {
             replay_offset: None,
             window: None,
             sim: SimParams::default(),
+            checkpoints: Vec::new(),
         }
     }
 }
@@ -308,6 +347,39 @@ pub struct RunRecord {
     pub exact: Prediction,
     /// What happened.
     pub outcome: RunOutcome,
+    /// The strategy's own predicted p_s,T(t) at each of [`Trials::checkpoints`].
+    pub predicted_at: Vec<f64>,
+    /// The exact (`schedule`) p_s,T(t) at each of [`Trials::checkpoints`].
+    pub exact_at: Vec<f64>,
+}
+
+/// Slack of [`RunRecord::returned_by`]: the simulator's clock is a floating-point sum of
+/// steps, so a run back after exactly t seconds may read t + 1e-10.
+pub const CLOCK_SLACK: f64 = 1e-6;
+
+impl RunRecord {
+    /// The realised outcome at time `t`: a person was found and the robot was back at the help
+    /// location by `t` seconds after the start (success and t_r ≤ t, to [`CLOCK_SLACK`]).
+    pub fn returned_by(&self, t: f64) -> bool {
+        self.outcome.success && self.outcome.duration <= t + CLOCK_SLACK
+    }
+}
+
+/// p_s,T(t) of `curves` at time `t`: the grid value at a grid time, else linear interpolation
+/// between the neighbouring grid times (clamped to the horizon).
+pub fn success_at(curves: &person_search_sbt::Curves, t: f64) -> f64 {
+    let p = curves.p_success();
+    let Some(last) = p.len().checked_sub(1) else {
+        return 0.0;
+    };
+    if let Some((s, _)) = curves.at(t) {
+        return s;
+    }
+    let x = (t / curves.grid().dt()).clamp(0.0, last as f64);
+    let k = (x.floor() as usize).min(last);
+    let k1 = (k + 1).min(last);
+    let w = x - k as f64;
+    p[k] + w * (p[k1] - p[k])
 }
 
 /// The records of the trials, with the parameters and places they were run with.
@@ -319,6 +391,9 @@ pub struct Trials {
     pub records: Vec<RunRecord>,
     /// Warnings (help locations moved, …).
     pub warnings: Vec<String>,
+    /// The checkpoint times of [`RunRecord::predicted_at`] and [`RunRecord::exact_at`],
+    /// increasing, the last one t_max.
+    pub checkpoints: Vec<f64>,
 }
 
 /// The inputs of the trials.
@@ -350,6 +425,7 @@ fn check(params: &TrialParams, inputs: &TrialInputs<'_>) -> Result<Vec<usize>, T
     if params.days == 0 {
         return bad("days = 0 (expected at least 1)".into());
     }
+    params.checkpoint_times(inputs.planner.actions.t_max)?;
     params
         .sim
         .validate()
@@ -458,6 +534,7 @@ pub fn run_trials(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Trials, TrialError> {
     let bins = check(params, inputs)?;
+    let checkpoints = params.checkpoint_times(inputs.planner.actions.t_max)?;
     let n_places = inputs.places.len();
     let jobs: Vec<(usize, usize, f64, usize)> = (0..n_places)
         .flat_map(|p| (0..params.runs).map(move |i| (p, i)))
@@ -543,7 +620,7 @@ pub fn run_trials(
         .par_iter()
         .map_init(PathCache::default, |cache, &(p, i, t0, bin)| {
             let ctx = &contexts[&(p, bin)];
-            let out = run_job(inputs, params, ctx, cache, p, i, t0, bin);
+            let out = run_job(inputs, params, &checkpoints, ctx, cache, p, i, t0, bin);
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(d, total);
             out
@@ -557,12 +634,14 @@ pub fn run_trials(
         places,
         records,
         warnings,
+        checkpoints,
     })
 }
 
 fn run_job(
     inputs: &TrialInputs<'_>,
     params: &TrialParams,
+    checkpoints: &[f64],
     ctx: &HelpContext<'_>,
     cache: &mut PathCache,
     p: usize,
@@ -636,6 +715,14 @@ fn run_job(
                 mtts: exact.mean_time_to_success(),
             },
             outcome,
+            predicted_at: checkpoints
+                .iter()
+                .map(|&t| success_at(&own.curves, t))
+                .collect(),
+            exact_at: checkpoints
+                .iter()
+                .map(|&t| success_at(&exact.curves, t))
+                .collect(),
         });
     }
     Ok(out)
