@@ -1,5 +1,6 @@
 //! The files of `person-search trials` (SPEC §10): `runs.csv` (one row per run), `table.json`
-//! and `table.md` (the paper's Table I).
+//! and `table.md` (the paper's Table I), `calibration.json` and `calibration.md` (the
+//! predictions against the realised outcomes).
 //!
 //! # `runs.csv`
 //! One row per run, place by place, run by run, the strategies interleaved (run i of every
@@ -25,6 +26,10 @@
 //! | `predicted_p_s`, `predicted_mtts` | the strategy's own prediction (its engine): p_s,T(t_max) and μ_r⁻¹ (s) |
 //! | `exact_p_s`, `exact_mtts` | the same from the exact `schedule` engine |
 //! | `tree` | the Fallback children of the executed tree, space-separated (the return `R_P0` follows) |
+//! | `predicted_p_s_<t>`, `exact_p_s_<t>` | for each checkpoint t (seconds, e.g. `predicted_p_s_50`; by default 50, 100, 150, 200): the plan's p_s,T(t) by the strategy's own engine and by `schedule` (the last checkpoint is t_max, equal to `predicted_p_s` and `exact_p_s`) |
+//!
+//! The realised outcome the calibration compares with p_s,T(t) is "found a person and back at
+//! the help location by t": `success` = 1 and `t_r` ≤ t.
 //!
 //! Times are rounded to milliseconds, probabilities to 10⁻⁶. Nothing depends on the wall
 //! clock or the number of threads.
@@ -42,9 +47,37 @@
 //! # `table.md`
 //! The paper's Table I (place, method, trials, P, t̄_r ± std, μ̄_r⁻¹ ± std,
 //! p̄_s,T(t_max) ± std, plus the exact p̄_s,T(t_max)), then how the runs ended.
+//!
+//! # `calibration.json`
+//! `{"schema": "person-search/calibration/1", "people", "runs", "seed", "t_max", "interval":
+//! "wilson", "outcome", "checkpoints": [t, …], "cells": [...], "strategies": [...], "overall",
+//! "reliability"}` (see [`person_search_core::execution::calibration`]):
+//! - each of `cells` (one per place and strategy): `place`, `strategy`, `method`, `engine` (the
+//!   strategy's own), `runs`, `brier_exact`, `brier_predicted` (at t_max), `checkpoints`: one
+//!   row per checkpoint with `t`, `runs`, `predicted_mean` (own engine), `exact_mean`,
+//!   `realised` (runs found and back by t), `share`, `ci95` and `ci99` (`{lo, hi}`, Wilson score
+//!   intervals of the share), `gap` (exact_mean − share), `exact_in_ci99`,
+//!   `predicted_in_ci99`;
+//! - each of `strategies`: the same pooled over the places (`strategy`, `method`, `engine`,
+//!   `runs`, `brier_exact`, `brier_predicted`, `checkpoints`), plus `mean_abs_gap` (the mean
+//!   |gap| over the strategy's cells, one per checkpoint);
+//! - `overall`: `runs`, `cells`, `mean_abs_gap` (over all cells, one per checkpoint),
+//!   `mean_abs_gap_t_max`, `brier_exact`, `brier_predicted` (over all runs);
+//! - `reliability`: `bins` (10), `forecast` and `outcome` (what is binned and counted), `rows`:
+//!   the non-empty bins of the exact p_s,T(t_max) over all runs, each `index`, `lo`, `hi`,
+//!   `runs`, `mean_forecast`, `realised`, `share`, `ci95`.
+//!
+//! # `calibration.md`
+//! Per place and method, for each checkpoint: mean predicted p_s,T(t) (exact in brackets) vs
+//! the realised share found and back by t with its 99 % interval, and the Brier scores at
+//! t_max; the same pooled per method; the overall numbers; the reliability bins; and how to
+//! read them.
 
 use std::fmt::Write as _;
 
+use person_search_core::execution::calibration::{
+    Calibration, CheckpointRow, RELIABILITY_BINS, ReliabilityBin,
+};
 use person_search_core::execution::sim::SimParams;
 use person_search_core::execution::trials::{StartTimes, TableRow, Trials};
 use person_search_core::planner::Strategy;
@@ -53,6 +86,9 @@ use serde::Serialize;
 
 /// Schema id of `table.json`.
 pub const TABLE_SCHEMA: &str = "person-search/trials/1";
+
+/// Schema id of `calibration.json`.
+pub const CALIBRATION_SCHEMA: &str = "person-search/calibration/1";
 
 /// What the trials were run with (for the headers of the files).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -144,12 +180,16 @@ pub fn runs_csv(trials: &Trials, meta: &TrialsMeta) -> String {
     let mut s = String::from(
         "place,x,y,strategy,run,start_s,start,bin,success,t_r,found_after,found_by,found_kind,\
          person,end,cause,duration,distance_m,leaves,predicted_p_s,predicted_mtts,exact_p_s,\
-         exact_mtts,tree\n",
+         exact_mtts,tree",
     );
+    for &t in &trials.checkpoints {
+        let _ = write!(s, ",predicted_p_s_{t},exact_p_s_{t}", t = ms(t));
+    }
+    s.push('\n');
     for r in &trials.records {
         let place = &trials.places[r.place];
         let o = &r.outcome;
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             place.name,
@@ -181,6 +221,10 @@ pub fn runs_csv(trials: &Trials, meta: &TrialsMeta) -> String {
             opt(r.exact.mtts, ms),
             r.tree,
         );
+        for (own, exact) in r.predicted_at.iter().zip(&r.exact_at) {
+            let _ = write!(s, ",{},{}", prob(*own), prob(*exact));
+        }
+        s.push('\n');
     }
     s
 }
@@ -413,5 +457,270 @@ pub fn table_md(trials: &Trials, rows: &[TableRow], meta: &TrialsMeta) -> String
             let _ = writeln!(s, "- {w}");
         }
     }
+    s
+}
+
+#[derive(Serialize)]
+struct CalibrationCellJson<'a> {
+    place: &'a str,
+    strategy: &'static str,
+    method: &'static str,
+    engine: &'static str,
+    runs: usize,
+    brier_exact: f64,
+    brier_predicted: f64,
+    checkpoints: &'a [CheckpointRow],
+}
+
+#[derive(Serialize)]
+struct CalibrationStrategyJson<'a> {
+    strategy: &'static str,
+    method: &'static str,
+    engine: &'static str,
+    runs: usize,
+    brier_exact: f64,
+    brier_predicted: f64,
+    mean_abs_gap: &'a [f64],
+    checkpoints: &'a [CheckpointRow],
+}
+
+#[derive(Serialize)]
+struct CalibrationOverallJson<'a> {
+    runs: usize,
+    cells: usize,
+    mean_abs_gap: &'a [Option<f64>],
+    mean_abs_gap_t_max: Option<f64>,
+    brier_exact: Option<f64>,
+    brier_predicted: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct ReliabilityJson<'a> {
+    bins: usize,
+    forecast: &'static str,
+    outcome: &'static str,
+    rows: &'a [ReliabilityBin],
+}
+
+#[derive(Serialize)]
+struct CalibrationJson<'a> {
+    schema: &'static str,
+    people: &'a str,
+    runs: usize,
+    seed: u64,
+    t_max: f64,
+    interval: &'static str,
+    outcome: &'static str,
+    checkpoints: &'a [f64],
+    cells: Vec<CalibrationCellJson<'a>>,
+    strategies: Vec<CalibrationStrategyJson<'a>>,
+    overall: CalibrationOverallJson<'a>,
+    reliability: ReliabilityJson<'a>,
+}
+
+/// The text of `calibration.json`.
+///
+/// # Errors
+/// If a value cannot be encoded (a non-finite number).
+pub fn calibration_json(
+    trials: &Trials,
+    cal: &Calibration,
+    meta: &TrialsMeta,
+) -> Result<String, serde_json::Error> {
+    let doc = CalibrationJson {
+        schema: CALIBRATION_SCHEMA,
+        people: &meta.people,
+        runs: meta.runs,
+        seed: meta.seed,
+        t_max: meta.t_max,
+        interval: "wilson",
+        outcome: "found a person and back at the help location by t (success and t_r <= t)",
+        checkpoints: &cal.checkpoints,
+        cells: cal
+            .cells
+            .iter()
+            .map(|c| CalibrationCellJson {
+                place: &trials.places[c.place].name,
+                strategy: c.strategy.id(),
+                method: method_name(c.strategy),
+                engine: c.strategy.engine().id(),
+                runs: c.runs,
+                brier_exact: c.brier_exact,
+                brier_predicted: c.brier_predicted,
+                checkpoints: &c.checkpoints,
+            })
+            .collect(),
+        strategies: cal
+            .strategies
+            .iter()
+            .map(|c| CalibrationStrategyJson {
+                strategy: c.strategy.id(),
+                method: method_name(c.strategy),
+                engine: c.strategy.engine().id(),
+                runs: c.runs,
+                brier_exact: c.brier_exact,
+                brier_predicted: c.brier_predicted,
+                mean_abs_gap: &c.mean_abs_gap,
+                checkpoints: &c.checkpoints,
+            })
+            .collect(),
+        overall: CalibrationOverallJson {
+            runs: cal.overall.runs,
+            cells: cal.overall.cells,
+            mean_abs_gap: &cal.overall.mean_abs_gap,
+            mean_abs_gap_t_max: cal.mean_abs_gap_t_max(),
+            brier_exact: cal.overall.brier_exact,
+            brier_predicted: cal.overall.brier_predicted,
+        },
+        reliability: ReliabilityJson {
+            bins: RELIABILITY_BINS,
+            forecast: "exact (schedule) p_s,T(t_max)",
+            outcome: "found a person and back at the help location by t_max",
+            rows: &cal.reliability,
+        },
+    };
+    let mut s = serde_json::to_string_pretty(&doc)?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// One checkpoint cell of `calibration.md`: `own (exact) vs share [99 % CI]`, with `✗` when
+/// the exact mean lies outside the 99 % interval.
+fn calibration_cell(r: &CheckpointRow) -> String {
+    format!(
+        "{:.2} ({:.2}) vs {:.2} [{:.2}, {:.2}]{}",
+        r.predicted_mean,
+        r.exact_mean,
+        r.share,
+        r.ci99.lo,
+        r.ci99.hi,
+        if r.exact_in_ci99 { "" } else { " ✗" }
+    )
+}
+
+fn opt_fixed(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "–".to_string(), |x| format!("{x:.decimals$}"))
+}
+
+/// The text of `calibration.md`.
+pub fn calibration_md(trials: &Trials, cal: &Calibration, meta: &TrialsMeta) -> String {
+    let mut s = String::from("# Calibration: predicted p_s,T(t) against the trials\n\n");
+    let _ = writeln!(
+        s,
+        "People: **{}**; {} runs per method and place, seed {}; t_max = {} s. Realised: the \
+         share of runs that found a person and were back at the help location by t (success \
+         and t_r ≤ t); intervals: Wilson score.\n",
+        meta.people, meta.runs, meta.seed, meta.t_max
+    );
+    let cps: Vec<String> = cal
+        .checkpoints
+        .iter()
+        .map(|t| format!("p_s,T({t} s)"))
+        .collect();
+    let header = |first: &[&str], last: &[&str]| {
+        let cols: Vec<String> = first
+            .iter()
+            .map(ToString::to_string)
+            .chain(cps.iter().cloned())
+            .chain(last.iter().map(ToString::to_string))
+            .collect();
+        let align: Vec<&str> = cols
+            .iter()
+            .enumerate()
+            .map(|(k, _)| if k < first.len() { "---" } else { "---:" })
+            .collect();
+        format!("| {} |\n|{}|\n", cols.join(" | "), align.join("|"))
+    };
+    s.push_str(&header(
+        &["Place", "Method", "Runs"],
+        &["Brier exact", "Brier own"],
+    ));
+    for c in &cal.cells {
+        let cells: Vec<String> = c.checkpoints.iter().map(calibration_cell).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.3} | {:.3} |",
+            trials.places[c.place].name,
+            method_name(c.strategy),
+            c.runs,
+            cells.join(" | "),
+            c.brier_exact,
+            c.brier_predicted
+        );
+    }
+    s.push_str("\n## Pooled per method (all places)\n\n");
+    s.push_str(&header(
+        &["Method", "Runs"],
+        &["mean abs gap (t_max)", "Brier exact", "Brier own"],
+    ));
+    for c in &cal.strategies {
+        let cells: Vec<String> = c.checkpoints.iter().map(calibration_cell).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            method_name(c.strategy),
+            c.runs,
+            cells.join(" | "),
+            c.mean_abs_gap.last().copied().unwrap_or(0.0),
+            c.brier_exact,
+            c.brier_predicted
+        );
+    }
+    let gaps: Vec<String> = cal
+        .checkpoints
+        .iter()
+        .zip(&cal.overall.mean_abs_gap)
+        .map(|(t, g)| format!("{} at {t} s", opt_fixed(*g, 3)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nOverall ({} runs, {} place × method cells): mean |gap| {}; Brier score at t_max {} \
+         (exact), {} (own engine).",
+        cal.overall.runs,
+        cal.overall.cells,
+        gaps.join(", "),
+        opt_fixed(cal.overall.brier_exact, 3),
+        opt_fixed(cal.overall.brier_predicted, 3)
+    );
+    let _ = writeln!(
+        s,
+        "\n## Reliability (all runs, binned by the exact p_s,T({} s))\n\n\
+         | Bin | Runs | mean prediction | realised [95 % CI] |\n|---|---:|---:|---:|",
+        meta.t_max
+    );
+    for b in &cal.reliability {
+        let _ = writeln!(
+            s,
+            "| [{:.1}, {:.1}{} | {} | {:.3} | {:.3} [{:.3}, {:.3}] |",
+            b.lo,
+            b.hi,
+            if b.index + 1 == RELIABILITY_BINS {
+                "]"
+            } else {
+                ")"
+            },
+            b.runs,
+            b.mean_forecast,
+            b.share,
+            b.ci95.lo,
+            b.ci95.hi
+        );
+    }
+    s.push_str(
+        "\n## How to read this\n\nEach cell is `predicted (exact) vs realised [99 % interval]`: \
+         the mean over the runs' plans of the predicted probability p_s,T(t) that the tree has \
+         found a person and is back at the help location by t, by the method's own engine \
+         (`dtmc` as in the paper, `schedule` for PSBT-exact) and, in brackets, by the exact \
+         `schedule` engine; then the share of the runs that really were back by t, with its 99 % \
+         Wilson score interval. A well-calibrated model puts its prediction inside the interval; \
+         `✗` marks an exact mean outside it, i.e. a miss that the number of runs cannot explain \
+         by chance. The gap is exact mean − realised share: positive means the model promised \
+         more than the simulated world gave (for instance when people pass by too quickly to be \
+         found). The Brier score is the mean squared difference between each run's predicted \
+         p_s,T(t_max) and its outcome (1 back by t_max, else 0): 0 is perfect, always \
+         predicting 0.5 gives 0.25; it rewards both calibration and telling runs apart. The \
+         reliability table bins all runs by their exact prediction: for a calibrated model each \
+         bin's realised share is close to its mean prediction (calibration.svg).\n",
+    );
     s
 }

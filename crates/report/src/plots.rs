@@ -1,10 +1,16 @@
-//! Box plots (the paper's Fig. 5, 6, 8 and 9) as deterministic SVG.
+//! Box plots (the paper's Fig. 5, 6, 8 and 9), line plots and reliability diagrams as
+//! deterministic SVG.
 //!
 //! A plot has categories along x (e.g. the times 20, 40, …, 140 s, or help locations) and, in
 //! each category, one box per series (strategy), side by side in the series' colour: the box
 //! spans the quartiles, the line is the median, the whiskers reach the most extreme values
 //! within 1.5 IQR, and the values beyond are drawn as small circles.
+//!
+//! A reliability diagram ([`reliability_plot`]) puts each bin's mean predicted probability on
+//! x and its realised frequency on y, with the bin's interval as whiskers, the number of runs
+//! next to each point, and the diagonal of perfect calibration.
 
+use person_search_core::execution::calibration::ReliabilityBin;
 use person_search_core::stats::Summary;
 
 use crate::svg::{Svg, escape, num};
@@ -337,6 +343,78 @@ pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
     f.finish(options)
 }
 
+/// The SVG of a reliability diagram: x the bins' mean forecast, y their realised share, both
+/// on [0, 1] (`options.y_range` and `options.categories` are ignored); each non-empty bin is a
+/// point with 95 % interval whiskers and its number of runs written next to it; the diagonal
+/// is perfect calibration; faint vertical lines mark the bin edges of `bins` equal bins.
+pub fn reliability_plot(
+    points: &[ReliabilityBin],
+    bins: usize,
+    options: &BoxPlotOptions,
+) -> String {
+    let options = BoxPlotOptions {
+        y_range: Some((0.0, 1.0)),
+        ..options.clone()
+    };
+    let mut f = Frame::new(&options, 1.0);
+    let x_px = |f: &Frame, x: f64| f.left + x.clamp(0.0, 1.0) * f.pw;
+    let bottom = f.top + f.ph;
+    for k in 1..bins.max(1) {
+        let x = x_px(&f, k as f64 / bins as f64);
+        f.svg.line(
+            (x, f.top),
+            (x, bottom),
+            "stroke=\"#eeeeee\" stroke-width=\"1\"",
+        );
+    }
+    let step = tick_step(1.0);
+    let mut t = 0.0;
+    while t <= 1.0 + 1e-9 {
+        let x = x_px(&f, t);
+        f.svg.line(
+            (x, bottom),
+            (x, bottom + 4.0),
+            "stroke=\"#555555\" stroke-width=\"1\"",
+        );
+        f.svg
+            .text(x, bottom + 16.0, 11.0, "middle", &label(t, step));
+        t += step;
+    }
+    let diagonal = "stroke=\"#888888\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\"";
+    f.svg.line(
+        (x_px(&f, 0.0), f.y_px(0.0)),
+        (x_px(&f, 1.0), f.y_px(1.0)),
+        diagonal,
+    );
+    let colour = "#00509b";
+    let whisker = format!("stroke=\"{colour}\" stroke-width=\"1.5\"");
+    let dot = format!("fill=\"{colour}\" stroke=\"white\" stroke-width=\"1\"");
+    for b in points {
+        let x = x_px(&f, b.mean_forecast);
+        let (lo, hi, y) = (f.y_px(b.ci95.lo), f.y_px(b.ci95.hi), f.y_px(b.share));
+        f.svg.line((x, lo), (x, hi), &whisker);
+        f.svg.line((x - 4.0, lo), (x + 4.0, lo), &whisker);
+        f.svg.line((x - 4.0, hi), (x + 4.0, hi), &whisker);
+        f.svg.circle(x, y, 4.5, &dot);
+        // The count to the right of the point (to the left near the right edge).
+        let (tx, anchor) = if x > f.left + f.pw - 40.0 {
+            (x - 8.0, "end")
+        } else {
+            (x + 8.0, "start")
+        };
+        f.svg
+            .text(tx, y - 5.0, 11.0, anchor, &format!("n={}", b.runs));
+    }
+    f.legend("perfect calibration", |svg, x, y| {
+        svg.line((x, y - 3.0), (x + 22.0, y - 3.0), diagonal);
+    });
+    f.legend("realised share per bin, 95 % interval", |svg, x, y| {
+        svg.line((x + 11.0, y - 9.0), (x + 11.0, y + 3.0), &whisker);
+        svg.circle(x + 11.0, y - 3.0, 4.5, &dot);
+    });
+    f.finish(&options)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -393,5 +471,45 @@ mod tests {
             )
         );
         assert_eq!(tick_step(300.0), 50.0);
+    }
+
+    #[test]
+    fn reliability_plot_shows_every_bin_with_its_count() {
+        use person_search_core::stats::Interval;
+        let bin = |index: usize, runs: usize, mean: f64, share: f64| ReliabilityBin {
+            index,
+            lo: index as f64 / 10.0,
+            hi: (index + 1) as f64 / 10.0,
+            runs,
+            mean_forecast: mean,
+            realised: (share * runs as f64).round() as usize,
+            share,
+            ci95: Interval {
+                lo: (share - 0.1).max(0.0),
+                hi: (share + 0.1).min(1.0),
+            },
+        };
+        let points = [bin(2, 4, 0.25, 0.5), bin(9, 31, 0.97, 0.8)];
+        let opts = BoxPlotOptions {
+            title: "reliability <t_max>".into(),
+            x_label: "mean predicted p_s,T(t_max)".into(),
+            y_label: "realised share".into(),
+            width: 640.0,
+            height: 560.0,
+            ..BoxPlotOptions::default()
+        };
+        let a = reliability_plot(&points, 10, &opts);
+        assert_eq!(a, reliability_plot(&points, 10, &opts));
+        assert!(a.starts_with("<svg") && a.trim_end().ends_with("</svg>"));
+        // Two points and one legend dot; counts; labels escaped; the diagonal.
+        assert_eq!(a.matches("<circle").count(), 3);
+        assert!(a.contains(">n=4</text>") && a.contains(">n=31</text>"));
+        assert!(a.contains("reliability &lt;t_max&gt;"));
+        assert!(a.contains(">mean predicted p_s,T(t_max)</text>"));
+        assert!(a.contains(">perfect calibration</text>"));
+        // Nine bin edges.
+        assert_eq!(a.matches("stroke=\"#eeeeee\"").count(), 9);
+        let empty = reliability_plot(&[], 10, &opts);
+        assert_eq!(empty.matches("<circle").count(), 1);
     }
 }
