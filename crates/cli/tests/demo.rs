@@ -125,8 +125,47 @@ fn quick_demo_writes_a_consistent_report() {
     let runs = std::fs::read_to_string(out.join("trials/runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 20 * 7 * 2);
 
+    // Calibration: the files are in trials/, and demo.json and the page show their numbers.
+    let cal = json(&out.join("trials/calibration.json"));
+    assert_eq!(cal["schema"], "person-search/calibration/1");
+    let facts = &report["calibration"];
+    assert_eq!(facts["t_max"], 200.0);
+    assert_eq!(facts["checkpoints"], cal["checkpoints"]);
+    assert_eq!(facts["brier_exact"], cal["overall"]["brier_exact"]);
+    assert_eq!(
+        facts["mean_abs_gap_t_max"],
+        cal["overall"]["mean_abs_gap_t_max"]
+    );
+    let frows = facts["rows"].as_array().unwrap();
+    let cells = cal["cells"].as_array().unwrap();
+    assert_eq!((frows.len(), cells.len()), (14, 14));
+    for (a, c) in frows.iter().zip(cells) {
+        let last = &c["checkpoints"][3];
+        assert_eq!((&a["place"], &a["strategy"]), (&c["place"], &c["strategy"]));
+        assert_eq!(a["exact_p_success"], last["exact_mean"]);
+        assert_eq!(a["realised"], last["share"]);
+        let shown = format!(
+            "{:.2} [{:.2}, {:.2}]",
+            last["share"].as_f64().unwrap(),
+            last["ci99"]["lo"].as_f64().unwrap(),
+            last["ci99"]["hi"].as_f64().unwrap()
+        );
+        assert!(html.contains(&shown), "{shown} not on the page");
+    }
+    for f in ["calibration.md", "calibration.svg"] {
+        assert!(out.join("trials").join(f).is_file(), "{f}");
+    }
+    assert!(html.contains("Reliability: 280 runs binned by the exact p_s,T(200 s)"));
+
     // The page: every section, inline figures, nothing fetched from the network.
-    for id in ["world", "plans", "evaluation", "trials", "files"] {
+    for id in [
+        "world",
+        "plans",
+        "evaluation",
+        "trials",
+        "calibration",
+        "files",
+    ] {
         assert!(html.contains(&format!("<section id=\"{id}\">")), "{id}");
     }
     assert!(html.matches("<svg").count() >= 10);

@@ -1,4 +1,5 @@
-//! `person-search trials` end to end: the four files and their consistency, determinism
+//! `person-search trials` end to end: the seven files and their consistency (the calibration
+//! files recomputed from runs.csv, calibration.svg parsed as XML), determinism
 //! whatever the thread count, every people source (model rates, calibration, replay, the demo
 //! truth, a real dataset), bad input, and the executable trees' tick order checked in
 //! BehaviorTree.CPP itself.
@@ -96,7 +97,248 @@ fn check_outputs(dir: &Path, runs: usize, places: usize, strategies: usize) -> s
     );
     let svg = std::fs::read_to_string(dir.join("time.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    check_calibration(dir, places * strategies);
     table
+}
+
+fn close(a: f64, b: f64, tol: f64, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
+}
+
+/// The texts and the number of `<circle>` elements of an SVG document, parsed as XML (panics
+/// when it is not well-formed or its root is not `svg`).
+fn svg_texts(svg: &str) -> (Vec<String>, usize) {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(svg);
+    let (mut texts, mut circles, mut depth, mut root) = (Vec::new(), 0, 0usize, None);
+    let mut current: Option<String> = None;
+    loop {
+        match reader.read_event().expect("well-formed SVG") {
+            Event::Start(e) => {
+                let name = e.name().0.to_string();
+                root.get_or_insert_with(|| name.clone());
+                if name == "text" {
+                    current = Some(String::new());
+                }
+                depth += 1;
+            }
+            Event::Empty(e) => {
+                circles += usize::from(e.name().0 == "circle");
+            }
+            Event::End(e) => {
+                depth -= 1;
+                if e.name().0 == "text" {
+                    texts.push(current.take().unwrap());
+                }
+            }
+            Event::Text(t) => {
+                if let Some(c) = current.as_mut() {
+                    c.push_str(&t);
+                }
+            }
+            Event::GeneralRef(r) => {
+                if let Some(c) = current.as_mut() {
+                    c.push_str(match &*r {
+                        "lt" => "<",
+                        "gt" => ">",
+                        "amp" => "&",
+                        "quot" => "\"",
+                        _ => "'",
+                    });
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    assert_eq!(depth, 0, "unbalanced SVG");
+    assert_eq!(root.as_deref(), Some("svg"));
+    (texts, circles)
+}
+
+/// Checks calibration.json, calibration.md and calibration.svg against runs.csv: the realised
+/// shares, means, Brier scores and reliability bins recomputed from its columns; returns
+/// calibration.json.
+fn check_calibration(dir: &Path, cells: usize) -> serde_json::Value {
+    let (header, rows) = read_runs(dir);
+    let cal: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
+            .unwrap();
+    assert_eq!(cal["schema"], "person-search/calibration/1");
+    assert_eq!(cal["interval"], "wilson");
+    let checkpoints: Vec<f64> = cal["checkpoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let t_max = cal["t_max"].as_f64().unwrap();
+    assert_eq!(checkpoints.last().copied(), Some(t_max));
+    let (cp, cs, cok, ctr) = (
+        column(&header, "place"),
+        column(&header, "strategy"),
+        column(&header, "success"),
+        column(&header, "t_r"),
+    );
+    let num = |r: &Vec<String>, name: &str| -> f64 { r[column(&header, name)].parse().unwrap() };
+    let back_by = |r: &Vec<String>, t: f64| r[cok] == "1" && r[ctr].parse::<f64>().unwrap() <= t;
+    // The last checkpoint's columns are the t_max predictions.
+    let last = t_max.to_string();
+    for r in &rows {
+        assert_eq!(
+            r[column(&header, &format!("exact_p_s_{last}"))],
+            r[column(&header, "exact_p_s")]
+        );
+        assert_eq!(
+            r[column(&header, &format!("predicted_p_s_{last}"))],
+            r[column(&header, "predicted_p_s")]
+        );
+    }
+    let brier = |rs: &[&Vec<String>], col: &str| {
+        rs.iter()
+            .map(|r| (num(r, col) - f64::from(u8::from(back_by(r, t_max)))).powi(2))
+            .sum::<f64>()
+            / rs.len() as f64
+    };
+    let check_rows = |rs: &[&Vec<String>], json: &serde_json::Value| -> Vec<f64> {
+        assert_eq!(json["runs"], rs.len());
+        let n = rs.len() as f64;
+        let mut gaps = Vec::new();
+        for (k, &t) in checkpoints.iter().enumerate() {
+            let row = &json["checkpoints"][k];
+            assert_eq!(row["t"].as_f64().unwrap(), t);
+            let realised = rs.iter().filter(|r| back_by(r, t)).count();
+            assert_eq!(row["realised"], realised, "at {t} s");
+            let share = realised as f64 / n;
+            close(row["share"].as_f64().unwrap(), share, 1e-12, "share");
+            let tc = t.to_string();
+            let mean = |c: &str| rs.iter().map(|r| num(r, c)).sum::<f64>() / n;
+            let exact = row["exact_mean"].as_f64().unwrap();
+            close(exact, mean(&format!("exact_p_s_{tc}")), 1e-6, "exact mean");
+            let own = row["predicted_mean"].as_f64().unwrap();
+            close(own, mean(&format!("predicted_p_s_{tc}")), 1e-6, "own mean");
+            close(row["gap"].as_f64().unwrap(), exact - share, 1e-12, "gap");
+            let (lo, hi) = (
+                row["ci99"]["lo"].as_f64().unwrap(),
+                row["ci99"]["hi"].as_f64().unwrap(),
+            );
+            let (lo95, hi95) = (
+                row["ci95"]["lo"].as_f64().unwrap(),
+                row["ci95"]["hi"].as_f64().unwrap(),
+            );
+            assert!(
+                lo <= lo95 && lo95 <= share && share <= hi95 && hi95 <= hi,
+                "{row}"
+            );
+            assert_eq!(row["exact_in_ci99"], lo <= exact && exact <= hi);
+            assert_eq!(row["predicted_in_ci99"], lo <= own && own <= hi);
+            gaps.push((exact - share).abs());
+        }
+        close(
+            json["brier_exact"].as_f64().unwrap(),
+            brier(rs, "exact_p_s"),
+            1e-5,
+            "brier",
+        );
+        close(
+            json["brier_predicted"].as_f64().unwrap(),
+            brier(rs, "predicted_p_s"),
+            1e-5,
+            "brier own",
+        );
+        gaps
+    };
+    let json_cells = cal["cells"].as_array().unwrap();
+    assert_eq!(json_cells.len(), cells);
+    let mut all_gaps: Vec<Vec<f64>> = Vec::new();
+    for c in json_cells {
+        let mine: Vec<&Vec<String>> = rows
+            .iter()
+            .filter(|r| r[cp] == c["place"].as_str().unwrap() && r[cs] == c["strategy"])
+            .collect();
+        all_gaps.push(check_rows(&mine, c));
+    }
+    for st in cal["strategies"].as_array().unwrap() {
+        let mine: Vec<&Vec<String>> = rows.iter().filter(|r| r[cs] == st["strategy"]).collect();
+        check_rows(&mine, st);
+    }
+    let overall = &cal["overall"];
+    assert_eq!(overall["runs"], rows.len());
+    assert_eq!(overall["cells"], cells);
+    let every: Vec<&Vec<String>> = rows.iter().collect();
+    close(
+        overall["brier_exact"].as_f64().unwrap(),
+        brier(&every, "exact_p_s"),
+        1e-5,
+        "brier",
+    );
+    for k in 0..checkpoints.len() {
+        let m = all_gaps.iter().map(|g| g[k]).sum::<f64>() / cells as f64;
+        close(
+            overall["mean_abs_gap"][k].as_f64().unwrap(),
+            m,
+            1e-9,
+            "mean |gap|",
+        );
+    }
+    assert_eq!(
+        overall["mean_abs_gap_t_max"],
+        overall["mean_abs_gap"][checkpoints.len() - 1]
+    );
+    // Reliability bins by the exact p_s,T(t_max) of runs.csv.
+    let mut bins = [(0usize, 0usize); 10];
+    for r in &rows {
+        let k = ((num(r, "exact_p_s") * 10.0).floor() as usize).min(9);
+        bins[k].0 += 1;
+        bins[k].1 += usize::from(back_by(r, t_max));
+    }
+    let rel = cal["reliability"]["rows"].as_array().unwrap();
+    let expected: Vec<(usize, usize, usize)> = bins
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.0 > 0)
+        .map(|(k, b)| (k, b.0, b.1))
+        .collect();
+    let got: Vec<(usize, usize, usize)> = rel
+        .iter()
+        .map(|b| {
+            (
+                b["index"].as_u64().unwrap() as usize,
+                b["runs"].as_u64().unwrap() as usize,
+                b["realised"].as_u64().unwrap() as usize,
+            )
+        })
+        .collect();
+    assert_eq!(got, expected);
+    // calibration.md: one row per cell and per strategy, the checkpoints in the header.
+    let md = std::fs::read_to_string(dir.join("calibration.md")).unwrap();
+    let head: String = std::iter::once("| Place | Method | Runs |".to_string())
+        .chain(checkpoints.iter().map(|t| format!(" p_s,T({t} s) |")))
+        .collect();
+    assert!(md.contains(&head), "{md}");
+    let strategies = cal["strategies"].as_array().unwrap().len();
+    assert_eq!(
+        md.lines().filter(|l| l.starts_with("| ")).count(),
+        (1 + cells) + (1 + strategies) + (1 + rel.len()),
+        "{md}"
+    );
+    assert!(md.contains("## How to read this"));
+    // calibration.svg: valid XML, axis labels, legend, one point and count per bin.
+    let svg = std::fs::read_to_string(dir.join("calibration.svg")).unwrap();
+    let (texts, circles) = svg_texts(&svg);
+    for label in [
+        format!("mean exact predicted p_s,T({t_max} s) of the bin"),
+        format!("share found and back by {t_max} s"),
+        "perfect calibration".to_string(),
+        "realised share per bin, 95 % interval".to_string(),
+    ] {
+        assert!(texts.contains(&label), "{label:?} not in {texts:?}");
+    }
+    assert_eq!(circles, rel.len() + 1);
+    for b in rel {
+        assert!(texts.contains(&format!("n={}", b["runs"])), "{texts:?}");
+    }
+    cal
 }
 
 #[test]
@@ -144,13 +386,92 @@ fn trials_with_model_people_write_consistent_deterministic_files() {
     assert!(rows.iter().all(|r| r[bin] == "9"));
     let r = go("2", &b);
     assert_eq!(r.code, Some(0), "{r:?}");
-    for f in ["runs.csv", "table.json", "table.md", "time.svg"] {
+    for f in [
+        "runs.csv",
+        "table.json",
+        "table.md",
+        "time.svg",
+        "calibration.json",
+        "calibration.md",
+        "calibration.svg",
+    ] {
         assert_eq!(
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),
             "{f} differs between 1 and 2 threads"
         );
     }
+}
+
+#[test]
+fn trials_write_calibration_files_that_agree_with_runs_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (map, model) = small_world(tmp.path());
+    let out = tmp.path().join("cal");
+    let r = run(&[
+        "trials",
+        "--map",
+        s(&map),
+        "--model",
+        s(&model),
+        "--truth",
+        s(&model),
+        "--at",
+        "3,3",
+        "--at",
+        "busy=15,6",
+        "--runs",
+        "12",
+        "--strategies",
+        "psbt,gm,w",
+        "--checkpoints",
+        "120, 40",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(
+        r.stdout
+            .contains("calibration: mean |exact p_s,T(200 s) - share back by 200 s| = "),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout
+            .contains("calibration.json, calibration.md, calibration.svg")
+    );
+    check_outputs(&out, 12, 2, 3);
+    // The checkpoints given, sorted, with t_max added; runs.csv keeps its old columns first.
+    let cal = check_calibration(&out, 6);
+    assert_eq!(cal["checkpoints"], serde_json::json!([40.0, 120.0, 200.0]));
+    let (header, _) = read_runs(&out);
+    assert_eq!(header[23], "tree");
+    assert_eq!(
+        header[24..],
+        [
+            "predicted_p_s_40",
+            "exact_p_s_40",
+            "predicted_p_s_120",
+            "exact_p_s_120",
+            "predicted_p_s_200",
+            "exact_p_s_200"
+        ]
+    );
+    // The summary line shows the file's numbers.
+    let gap = cal["overall"]["mean_abs_gap_t_max"].as_f64().unwrap();
+    let brier = cal["overall"]["brier_exact"].as_f64().unwrap();
+    assert!(
+        r.stdout
+            .contains(&format!("= {gap:.3} over 6 place x method cells")),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout
+            .contains(&format!("Brier score {brier:.3} (exact)")),
+        "{}",
+        r.stdout
+    );
 }
 
 #[test]
@@ -426,6 +747,62 @@ fn trials_refuse_bad_input_without_writing_anything() {
                 "3,3",
             ]),
             vec!["cannot be used with"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--checkpoints",
+                "0,100",
+            ]),
+            vec!["--checkpoints 0,100", "0 s is out of range", "t_max = 200"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--checkpoints",
+                "50,250",
+            ]),
+            vec!["--checkpoints 50,250", "250 s is out of range"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--checkpoints",
+                "-5",
+            ]),
+            vec!["--checkpoints -5", "out of range"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--checkpoints",
+                "50,soon",
+            ]),
+            vec!["--checkpoints 50,soon", "\"soon\" is not a number"],
         ),
     ];
     for (args, parts) in &cases {

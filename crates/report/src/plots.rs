@@ -345,7 +345,7 @@ pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
 
 /// The SVG of a reliability diagram: x the bins' mean forecast, y their realised share, both
 /// on [0, 1] (`options.y_range` and `options.categories` are ignored); each non-empty bin is a
-/// point with 95 % interval whiskers and its number of runs written next to it; the diagonal
+/// point with 95 % interval whiskers and its number of runs written at the whisker; the diagonal
 /// is perfect calibration; faint vertical lines mark the bin edges of `bins` equal bins.
 pub fn reliability_plot(
     points: &[ReliabilityBin],
@@ -396,14 +396,14 @@ pub fn reliability_plot(
         f.svg.line((x - 4.0, lo), (x + 4.0, lo), &whisker);
         f.svg.line((x - 4.0, hi), (x + 4.0, hi), &whisker);
         f.svg.circle(x, y, 4.5, &dot);
-        // The count to the right of the point (to the left near the right edge).
-        let (tx, anchor) = if x > f.left + f.pw - 40.0 {
-            (x - 8.0, "end")
+        // The count above the whisker (below it when the whisker reaches the top), so that
+        // the labels of neighbouring bins do not run into each other.
+        let ty = if hi - f.top < 16.0 {
+            lo + 14.0
         } else {
-            (x + 8.0, "start")
+            hi - 5.0
         };
-        f.svg
-            .text(tx, y - 5.0, 11.0, anchor, &format!("n={}", b.runs));
+        f.svg.text(x, ty, 11.0, "middle", &format!("n={}", b.runs));
     }
     f.legend("perfect calibration", |svg, x, y| {
         svg.line((x, y - 3.0), (x + 22.0, y - 3.0), diagonal);

@@ -9,7 +9,8 @@
 //!    used one constant model too);
 //! 3. `plans/<place>/<strategy>/`: tree.xml, plan.json, plan.svg from `stor` and `cafe`;
 //! 4. `evaluation/`: the model-based comparison (Fig. 5 and 6);
-//! 5. `trials/`: simulated field trials from `stor` and `cafe` (Table I, Fig. 8 and 9);
+//! 5. `trials/`: simulated field trials from `stor` and `cafe` (Table I, Fig. 8 and 9) and the
+//!    calibration of the plans' predictions against them;
 //! 6. `index.html` and `demo.json` (the numbers shown on the page).
 
 use std::fmt::Write as _;
@@ -94,6 +95,7 @@ struct DemoJson {
     plans: Vec<PlanRow>,
     evaluation_medians_140s: Vec<(String, f64)>,
     trials: Vec<TrialRow>,
+    calibration: CalibrationFacts,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -350,7 +352,8 @@ pub fn run(a: &DemoArgs) -> Result<()> {
 
     // 5. Trials.
     stage.start("running the simulated field trials");
-    let (trials_html, trial_rows) = trials_section(out, sizes, a.seed)?;
+    let (trials_html, trial_rows, (calibration_html, calibration)) =
+        trials_section(out, sizes, a.seed)?;
 
     // 6. The page.
     stage.start("writing the report");
@@ -384,6 +387,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         plans: plan_rows.clone(),
         evaluation_medians_140s: medians,
         trials: trial_rows,
+        calibration,
     };
     write_atomic(&out.join("demo.json"), json_text(&report)?.as_bytes())?;
     let eval_tables = evaluation_tables(&summary);
@@ -395,6 +399,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         &plan_sections,
         &eval_files,
         &trials_html,
+        &calibration_html,
         total,
     );
     let index = out.join("index.html");
@@ -487,8 +492,12 @@ fn tree_text(plan: &Plan) -> String {
 
 /// Runs the trials from `stor` and `cafe` (people from the world's truth, plans from the
 /// whole-day model) exactly as `person-search trials` would, writes `trials/`, and returns the
-/// page section's HTML.
-fn trials_section(out: &Path, sizes: Sizes, seed: u64) -> Result<(String, Vec<TrialRow>)> {
+/// page section's HTML and rows, and the calibration section's HTML and headline numbers.
+fn trials_section(
+    out: &Path,
+    sizes: Sizes,
+    seed: u64,
+) -> Result<(String, Vec<TrialRow>, (String, CalibrationFacts))> {
     #[derive(clap::Parser)]
     struct Cli {
         #[command(flatten)]
@@ -636,7 +645,122 @@ fn trials_section(out: &Path, sizes: Sizes, seed: u64) -> Result<(String, Vec<Tr
         ),
         ends_table
     );
-    Ok((html, rows))
+    let calibration = calibration_section(&done, file("calibration.svg"));
+    Ok((html, rows, calibration))
+}
+
+/// The headline numbers of `trials/calibration.json` for `demo.json`.
+#[derive(Debug, Clone, Serialize)]
+struct CalibrationFacts {
+    t_max: f64,
+    checkpoints: Vec<f64>,
+    mean_abs_gap_t_max: Option<f64>,
+    brier_exact: Option<f64>,
+    brier_predicted: Option<f64>,
+    rows: Vec<CalibrationRow>,
+}
+
+/// Predicted against realised at t_max for one place and strategy.
+#[derive(Debug, Clone, Serialize)]
+struct CalibrationRow {
+    place: String,
+    strategy: String,
+    runs: usize,
+    predicted_p_success: f64,
+    exact_p_success: f64,
+    realised: f64,
+    ci99: (f64, f64),
+    gap: f64,
+    brier_exact: f64,
+}
+
+/// The page's calibration section (predicted against realised at t_max, the reliability
+/// diagram) and its numbers.
+fn calibration_section(
+    done: &crate::commands::trials::TrialsDone,
+    svg: &str,
+) -> (String, CalibrationFacts) {
+    let cal = &done.calibration;
+    let t_max = cal.checkpoints.last().copied().unwrap_or(0.0);
+    let rows: Vec<CalibrationRow> = cal
+        .cells
+        .iter()
+        .filter_map(|c| {
+            let r = c.checkpoints.last()?;
+            Some(CalibrationRow {
+                place: done.trials.places[c.place].name.clone(),
+                strategy: c.strategy.id().to_string(),
+                runs: c.runs,
+                predicted_p_success: r.predicted_mean,
+                exact_p_success: r.exact_mean,
+                realised: r.share,
+                ci99: (r.ci99.lo, r.ci99.hi),
+                gap: r.gap,
+                brier_exact: c.brier_exact,
+            })
+        })
+        .collect();
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.place.clone(),
+                r.strategy.clone(),
+                r.runs.to_string(),
+                format!("{:.2}", r.predicted_p_success),
+                format!("{:.2}", r.exact_p_success),
+                format!("{:.2} [{:.2}, {:.2}]", r.realised, r.ci99.0, r.ci99.1),
+                format!("{:+.2}", r.gap),
+                format!("{:.3}", r.brier_exact),
+            ]
+        })
+        .collect();
+    let fmt = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.3}"));
+    let facts = CalibrationFacts {
+        t_max,
+        checkpoints: cal.checkpoints.clone(),
+        mean_abs_gap_t_max: cal.mean_abs_gap_t_max(),
+        brier_exact: cal.overall.brier_exact,
+        brier_predicted: cal.overall.brier_predicted,
+        rows,
+    };
+    let html = format!(
+        "{}{}{}",
+        para(&format!(
+            "Each plan predicts the probability p_s,T(t) that it has found a person and is back \
+             at the help location by t. Here the mean prediction at t_max = {t_max} s over each \
+             method's trial runs (its own engine, and the exact schedule engine) stands next to \
+             the share of those runs that really were back by {t_max} s, with a 99 % Wilson \
+             interval; the gap is exact − realised, so a positive gap means the model promised \
+             more than the simulated people gave (for instance walkers that pass the help \
+             location too fast to be found). The diagram bins all runs by their exact \
+             prediction: a calibrated model keeps its points on the diagonal. Mean |gap| over \
+             the place × method cells: {}; Brier score at t_max: {} (exact), {} (own engine); \
+             checkpoints at other times are in trials/calibration.md and calibration.json.",
+            fmt(facts.mean_abs_gap_t_max),
+            fmt(facts.brier_exact),
+            fmt(facts.brier_predicted),
+        )),
+        table(
+            &[
+                "place",
+                "method",
+                "runs",
+                "predicted p̄_s,T(t_max)",
+                "exact p̄_s,T(t_max)",
+                "realised [99 % CI]",
+                "gap",
+                "Brier (exact)",
+            ],
+            &cells
+        ),
+        figure(
+            svg,
+            "Reliability of the exact predictions over all trial runs (whiskers: 95 % intervals; \
+             n: runs per bin)."
+        )
+    );
+    (html, facts)
 }
 
 /// One row of the trials table as shown on the page.
@@ -729,6 +853,7 @@ fn page(
     plans: &[(&str, String, String, Vec<u8>)],
     eval_files: &[(&'static str, String)],
     trials_html: &str,
+    calibration_html: &str,
     total: f64,
 ) -> String {
     let w = &report.world;
@@ -842,6 +967,11 @@ fn page(
         "trials",
         "Simulated field trials (paper Table I, Fig. 8 and 9)",
         trials_html.to_string(),
+    );
+    page.section(
+        "calibration",
+        "Calibration: predicted against realised",
+        calibration_html.to_string(),
     );
     let rows: Vec<Vec<String>> = report
         .seconds

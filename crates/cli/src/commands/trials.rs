@@ -1,7 +1,8 @@
 //! `person-search trials`: simulated field trials (paper §V-B, Table I, Fig. 8 and 9): from each
 //! help location every strategy plans online and runs K times in a simulated world whose people
 //! come from the demo truth, a model's rates, a replayed track log, or the model's own
-//! assumptions (calibration).
+//! assumptions (calibration). Besides the runs and the paper's table it writes how well the
+//! plans' predictions match what happened (calibration.json, calibration.md, calibration.svg).
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -10,6 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressStyle};
+use person_search_core::execution::calibration::{Calibration, RELIABILITY_BINS, calibrate};
 use person_search_core::execution::people::{DEFAULT_DWELL, ModelPeople, People, Replay};
 use person_search_core::execution::sim::{Sight, SimParams, SimWorld};
 use person_search_core::execution::trials::{
@@ -21,11 +23,12 @@ use person_search_io::atomic::{create_dir, write_atomic};
 use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, parse_model};
 use person_search_io::trials_file::{
-    TrialsMeta, method_name, runs_csv, start_times_text, table_json, table_md,
+    TrialsMeta, calibration_json, calibration_md, method_name, runs_csv, start_times_text,
+    table_json, table_md,
 };
 use person_search_io::world::{parse_truth, read_places};
 use person_search_report::plan_svg::strategy_colour;
-use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot};
+use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
 
 use crate::commands::evaluate::parse_strategies;
 use crate::commands::model::BinChoice;
@@ -115,10 +118,16 @@ pub struct TrialsArgs {
     /// Configuration file (TOML): planner, map and model parameters.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Times t in seconds, comma-separated, at which the predicted p_s,T(t) is compared with
+    /// the share of runs found and back by t (calibration files); each in (0, t_max], t_max is
+    /// always added (default: the quarters of t_max, 50,100,150,200).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub checkpoints: Option<Vec<String>>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Output folder for runs.csv, table.json, table.md and time.svg.
+    /// Output folder for runs.csv, table.json, table.md, time.svg, calibration.json,
+    /// calibration.md and calibration.svg.
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -244,8 +253,39 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
     for (name, text) in &done.files {
         write_atomic(&a.out.join(name), text.as_bytes())?;
     }
-    print_summary(&done.trials, &done.rows, done.elapsed, &a.out);
+    print_summary(
+        &done.trials,
+        &done.rows,
+        &done.calibration,
+        done.elapsed,
+        &a.out,
+    );
     Ok(())
+}
+
+/// Parses `--checkpoints T,T,...` against the planner's `t_max`.
+fn parse_checkpoints(list: Option<&[String]>, t_max: f64) -> Result<Vec<f64>> {
+    let Some(list) = list else {
+        return Ok(Vec::new());
+    };
+    let text = list.join(",");
+    let mut out = Vec::with_capacity(list.len());
+    for item in list {
+        let t: f64 = item.trim().parse().map_err(|_| {
+            anyhow::anyhow!(
+                "--checkpoints {text}: {item:?} is not a number of seconds (expected e.g. \
+                 50,100,150,200)"
+            )
+        })?;
+        if !(t.is_finite() && t > 0.0 && t <= t_max) {
+            bail!(
+                "--checkpoints {text}: {item} s is out of range (expected 0 < t <= t_max = \
+                 {t_max} s)"
+            );
+        }
+        out.push(t);
+    }
+    Ok(out)
 }
 
 /// Parses `--hours HH:MM-HH:MM` into seconds of the day.
@@ -272,6 +312,8 @@ pub struct TrialsDone {
     pub trials: Trials,
     /// The table rows (one per place and strategy).
     pub rows: Vec<person_search_core::execution::trials::TableRow>,
+    /// The predictions against the outcomes.
+    pub calibration: Calibration,
     /// Wall-clock seconds.
     pub elapsed: f64,
 }
@@ -324,6 +366,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
             bail!("--replay-offset {o}: expected seconds >= 0");
         }
     }
+    let checkpoints = parse_checkpoints(a.checkpoints.as_deref(), actions.t_max)?;
     let places = parse_places(a)?;
     let world = World::load(
         &a.map,
@@ -351,6 +394,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         replay_offset: a.replay_offset,
         window,
         sim,
+        checkpoints,
     };
     let inputs = TrialInputs {
         world: &sim_world,
@@ -387,6 +431,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     warnings.append(&mut trials.warnings);
     trials.warnings = warnings;
     let rows = summarize(&trials, &strategies);
+    let calibration = calibrate(&trials, &strategies);
     let observed: Vec<usize> = (0..world.model.bins().count())
         .filter(|&b| world.model.observed_count(b) > 0)
         .collect();
@@ -430,11 +475,12 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         period: world.model.bins().period(),
         simulation: sim,
     };
-    let files = render(&trials, &rows, &meta)?;
+    let files = render(&trials, &rows, &calibration, &meta)?;
     Ok(TrialsDone {
         files,
         trials,
         rows,
+        calibration,
         elapsed,
     })
 }
@@ -443,6 +489,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
 pub fn render(
     trials: &Trials,
     rows: &[TableRow],
+    calibration: &Calibration,
     meta: &TrialsMeta,
 ) -> Result<Vec<(&'static str, String)>> {
     Ok(vec![
@@ -453,7 +500,37 @@ pub fn render(
         ),
         ("table.md", table_md(trials, rows, meta)),
         ("time.svg", time_figure(trials, &meta.strategies)),
+        (
+            "calibration.json",
+            calibration_json(trials, calibration, meta)
+                .context("cannot encode calibration.json")?,
+        ),
+        ("calibration.md", calibration_md(trials, calibration, meta)),
+        (
+            "calibration.svg",
+            calibration_figure(calibration, meta.t_max),
+        ),
     ])
+}
+
+/// The reliability diagram of all runs: binned by the exact p_s,T(t_max), mean prediction
+/// against the share found and back by t_max.
+pub fn calibration_figure(calibration: &Calibration, t_max: f64) -> String {
+    reliability_plot(
+        &calibration.reliability,
+        RELIABILITY_BINS,
+        &BoxPlotOptions {
+            title: format!(
+                "Reliability: {} runs binned by the exact p_s,T({t_max} s)",
+                calibration.overall.runs
+            ),
+            x_label: format!("mean exact predicted p_s,T({t_max} s) of the bin"),
+            y_label: format!("share found and back by {t_max} s"),
+            width: 640.0,
+            height: 560.0,
+            ..BoxPlotOptions::default()
+        },
+    )
 }
 
 /// Box plots of t_r of the successful runs per method and help location (paper Fig. 8, 9).
@@ -494,7 +571,13 @@ pub fn time_figure(trials: &Trials, strategies: &[Strategy]) -> String {
     )
 }
 
-fn print_summary(trials: &Trials, rows: &[TableRow], elapsed: f64, out: &Path) {
+fn print_summary(
+    trials: &Trials,
+    rows: &[TableRow],
+    calibration: &Calibration,
+    elapsed: f64,
+    out: &Path,
+) {
     println!("{} runs in {elapsed:.1} s", trials.records.len());
     println!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
     for r in rows {
@@ -518,11 +601,22 @@ fn print_summary(trials: &Trials, rows: &[TableRow], elapsed: f64, out: &Path) {
             mu
         );
     }
+    let t_max = calibration.checkpoints.last().copied().unwrap_or(0.0);
+    let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
+    println!(
+        "calibration: mean |exact p_s,T({t_max} s) - share back by {t_max} s| = {} over {} \
+         place x method cells; Brier score {} (exact), {} (own engine)",
+        fmt(calibration.mean_abs_gap_t_max()),
+        calibration.overall.cells,
+        fmt(calibration.overall.brier_exact),
+        fmt(calibration.overall.brier_predicted),
+    );
     for w in &trials.warnings {
         println!("warning: {w}");
     }
     println!(
-        "wrote {}/runs.csv, table.json, table.md, time.svg",
+        "wrote {}/runs.csv, table.json, table.md, time.svg, calibration.json, calibration.md, \
+         calibration.svg",
         out.display()
     );
 }
