@@ -256,7 +256,8 @@ impl WaitAction {
         };
         w.mu_w = f.rate();
         w.present = f.present.clamp(0.0, 1.0);
-        w.shape = Some(f.alpha);
+        let shape = f.mixture_shape();
+        w.shape = Some(shape);
         let target = 1.0 - params.confidence;
         let floor = tau + params.wait_margin;
         let cap = (2.0 * params.t_max).max(floor);
@@ -266,7 +267,7 @@ impl WaitAction {
         } else if w.mu_w > 0.0 {
             // G(u) = rest⁻¹·target with G(u) = (1 + μu/α)^−α.
             let y = target / rest;
-            let u = f.alpha / w.mu_w * (y.powf(-1.0 / f.alpha) - 1.0);
+            let u = shape / w.mu_w * (y.powf(-1.0 / shape) - 1.0);
             (tau + u).clamp(floor, cap)
         } else {
             floor
@@ -357,6 +358,10 @@ impl WaitAction {
         StepLaw { success, failure }
     }
 }
+
+/// Seconds of driving over which a search's found hazards share one time factor (about 10 m
+/// at v̄ = 0.5 m/s): the busy times of places farther apart are taken as independent.
+pub const TIME_FACTOR_SPAN: f64 = 20.0;
 
 /// Search S_{i→j} along a planned path (SPEC §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -453,6 +458,23 @@ impl SearchAction {
                 r
             });
             rates.push(rate.max(0.0));
+        }
+        // The time factor (see `FoundField::search_dispersion`): survival (1 + dΛ)^(−1/d) of
+        // the cumulative hazard Λ of each stretch of `TIME_FACTOR_SPAN` seconds of driving
+        // (stretches farther apart are taken to vary independently over the day), back to
+        // per-step hazards.
+        let disp = field.search_dispersion();
+        if disp > 0.0 {
+            let span = (TIME_FACTOR_SPAN / dt).round().max(1.0) as usize;
+            let surv = |l: f64| (1.0 + disp * l).ln() / disp;
+            for stretch in rates.chunks_mut(span) {
+                let mut lambda = 0.0;
+                for r in stretch {
+                    let next = lambda + *r * dt;
+                    *r = ((surv(next) - surv(lambda)) / dt).max(0.0);
+                    lambda = next;
+                }
+            }
         }
         let mut a = Self {
             from,

@@ -27,7 +27,9 @@
 //!   `params` (the [`FoundParams`] it was learned with), `wait_n`, `wait_present`,
 //!   `wait_exposure` (one array of cells per bin: arrivals, seconds someone findable was
 //!   there, seconds of exposure) and `search_n`, `search_exposure` (per bin, eight arrays of
-//!   cells, one per heading 0°, 45°, …, 315° in the grid frame: finds and seconds of exposure).
+//!   cells, one per heading 0°, 45°, …, 315° in the grid frame: finds and seconds of exposure),
+//!   and `wait_dispersion`, `search_dispersion` (one number per bin: how much the arrival
+//!   rates and search hazards vary over time).
 //!
 //! Numbers are written in the shortest form that reads back to the same `f64` (whole numbers
 //! without a fraction), so write → read gives identical values and the bytes are deterministic.
@@ -156,6 +158,8 @@ struct RawFound {
     wait_exposure: Vec<Vec<f64>>,
     search_n: Vec<Vec<Vec<f64>>>,
     search_exposure: Vec<Vec<Vec<f64>>>,
+    wait_dispersion: Vec<f64>,
+    search_dispersion: Vec<f64>,
 }
 
 /// Appends the shortest round-trip form of `v` (whole numbers without `.0`).
@@ -316,6 +320,10 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
         }
         s.push_str("\n    ]");
     }
+    s.push_str(",\n    \"wait_dispersion\": ");
+    push_array(s, layer.dispersion());
+    s.push_str(",\n    \"search_dispersion\": ");
+    push_array(s, layer.search_dispersion());
     s.push_str("\n  }");
 }
 
@@ -329,7 +337,8 @@ fn parse_found(
     let f: RawFound = parse(
         raw,
         "found",
-        "{params, wait_n, wait_present, wait_exposure, search_n, search_exposure}",
+        "{params, wait_n, wait_present, wait_exposure, search_n, search_exposure, \
+         wait_dispersion, search_dispersion}",
         err,
     )?;
     f.params.validate().map_err(|e| {
@@ -403,8 +412,26 @@ fn parse_found(
             }
         }
     }
-    FoundLayer::from_counts(f.params, cells, bins, counts).map_err(|e| {
+    check_shape("wait_dispersion", f.wait_dispersion.len(), bins, "values")?;
+    check_shape(
+        "search_dispersion",
+        f.search_dispersion.len(),
+        bins,
+        "values",
+    )?;
+    FoundLayer::from_counts(
+        f.params,
+        cells,
+        bins,
+        counts,
+        f.wait_dispersion,
+        f.search_dispersion,
+    )
+    .map_err(|e| {
         let field = match &e {
+            ModelError::BadValue { what, bin, .. } if what.ends_with("_dispersion") => {
+                format!("{what}[{bin}]")
+            }
             ModelError::BadValue {
                 what, cell, bin, ..
             } => format!("{what}[{bin}][{cell}]"),

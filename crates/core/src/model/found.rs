@@ -177,6 +177,65 @@ pub struct FoundLayer {
     cells: usize,
     bins: usize,
     counts: Vec<FoundCounts>,
+    /// Per bin: the squared coefficient of variation of the arrival rate over time, learned
+    /// from how much the arrivals vary between watches (0: constant rates).
+    dispersion: Vec<f64>,
+    /// Per bin: the same for the search hazards.
+    search_dispersion: Vec<f64>,
+    /// Per bin: the fitted priors (derived from the counts, not stored).
+    priors: Vec<Priors>,
+    /// Neighbour cells (centres within r, the cell itself excluded), once the grid is known
+    /// ([`Self::localize`]); empty before.
+    neighbours: Vec<Vec<u32>>,
+    /// Per (bin, cell): the local prior mean rates for waiting and per heading for searching
+    /// (derived; empty before [`Self::localize`]).
+    local: Vec<LocalMeans>,
+}
+
+/// The prior mean rates of one (cell, bin) from its neighbours (see [`FoundLayer::localize`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LocalMeans {
+    wait: f64,
+    search: [f64; HEADINGS],
+}
+
+/// The Gamma priors of one bin, fitted to the counts of all observed cells (empirical Bayes),
+/// as (shape, rate in seconds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Priors {
+    wait: (f64, f64),
+    search: (f64, f64),
+}
+
+/// Fewest observed cells (or cell-headings) for which a prior is fitted; below that the
+/// parameters' (α0, β0) hold.
+const MIN_FIT: usize = 10;
+
+/// The Gamma(a, b) prior of Poisson rates fitted by the method of moments to counts `n` in
+/// exposures `e`: the pooled mean m = Σn/Σe and the spread beyond Poisson,
+/// 1/a = Σ((n − m e)² − n) / Σ(m e)² (clamped to a ∈ [0.05, 1000]), b = a/m. With fewer than
+/// [`MIN_FIT`] pairs, or no count at all, `(alpha0, beta0)` with b raised to alpha0/m.
+fn fit_prior(pairs: &[(f64, f64)], alpha0: f64, beta0: f64) -> (f64, f64) {
+    let (sn, se) = pairs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(n, e)| (a + n, b + e));
+    let pooled = (sn + alpha0) / (se + beta0);
+    if pairs.len() < MIN_FIT || sn <= 0.0 {
+        return (alpha0, beta0.max(alpha0 / pooled));
+    }
+    let m = sn / se;
+    let (mut num, mut den) = (0.0, 0.0);
+    for &(n, e) in pairs {
+        num += (n - m * e).powi(2) - n;
+        den += (m * e).powi(2);
+    }
+    let inv = if den > 0.0 { (num / den).max(0.0) } else { 0.0 };
+    let a = if inv > 0.0 {
+        (1.0 / inv).clamp(0.05, 1000.0)
+    } else {
+        1000.0
+    };
+    (a, a / m)
 }
 
 impl FoundLayer {
@@ -186,12 +245,183 @@ impl FoundLayer {
     /// Invalid parameters.
     pub fn new(params: FoundParams, cells: usize, bins: usize) -> Result<Self, ModelError> {
         params.validate()?;
-        Ok(Self {
+        let mut layer = Self {
             params,
             cells,
             bins,
             counts: vec![FoundCounts::default(); cells * bins],
-        })
+            dispersion: vec![0.0; bins],
+            search_dispersion: vec![0.0; bins],
+            priors: Vec::new(),
+            neighbours: Vec::new(),
+            local: Vec::new(),
+        };
+        layer.fit_priors();
+        Ok(layer)
+    }
+
+    /// Sets the per-bin dispersion of the arrival rates over time and fits the priors to the
+    /// counts (the learner calls it when the counts are complete).
+    ///
+    /// # Errors
+    /// A dispersion list of the wrong length or with a value that is not finite and ≥ 0.
+    pub fn finish(
+        &mut self,
+        dispersion: Vec<f64>,
+        search_dispersion: Vec<f64>,
+    ) -> Result<(), ModelError> {
+        for (what, v) in [
+            ("found.wait_dispersion", &dispersion),
+            ("found.search_dispersion", &search_dispersion),
+        ] {
+            if v.len() != self.bins {
+                return Err(ModelError::WrongLength {
+                    what,
+                    got: v.len(),
+                    expected: self.bins,
+                });
+            }
+            if let Some((bin, &x)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+            {
+                return Err(ModelError::BadValue {
+                    what,
+                    cell: 0,
+                    bin,
+                    value: x,
+                    expected: "a finite number >= 0",
+                });
+            }
+        }
+        self.dispersion = dispersion;
+        self.search_dispersion = search_dispersion;
+        self.fit_priors();
+        Ok(())
+    }
+
+    /// Makes the priors local (`docs/found-model.md`): each cell's prior keeps the shape a of
+    /// the map-wide fit, and its mean is the posterior mean of its neighbours' pooled counts
+    /// (the cells whose centres lie within r, the cell itself excluded) under the map-wide
+    /// prior: m_c = (a + Σ n_j)/(a/m + Σ e_j). A cell in an empty room is then expected to be
+    /// as empty as the room, not as busy as the building. [`super::PeopleModel::set_found`]
+    /// calls it with the model's grid.
+    ///
+    /// # Panics
+    /// If the geometry does not have one cell per count.
+    pub fn localize(&mut self, geometry: &GridGeometry) {
+        assert_eq!(geometry.len(), self.cells, "one count per cell");
+        let r = self.params.detection_radius;
+        self.neighbours = (0..self.cells)
+            .map(|c| {
+                let mut out = Vec::new();
+                super::field::for_each_disc_row(
+                    geometry,
+                    geometry.index_centre(c),
+                    r,
+                    |j, lo, hi| {
+                        for k in j * geometry.width() + lo..=j * geometry.width() + hi {
+                            if k != c {
+                                out.push(k as u32);
+                            }
+                        }
+                    },
+                );
+                out
+            })
+            .collect();
+        self.fit_local();
+    }
+
+    fn fit_local(&mut self) {
+        if self.neighbours.is_empty() {
+            self.local.clear();
+            return;
+        }
+        let p = self.params;
+        let mut local = Vec::with_capacity(self.bins * self.cells);
+        for b in 0..self.bins {
+            let pr = self.priors[b];
+            let counts = &self.counts[b * self.cells..(b + 1) * self.cells];
+            for c in 0..self.cells {
+                let (mut wn, mut we) = (0.0, 0.0);
+                let (mut sn, mut se) = ([0.0; HEADINGS], [0.0; HEADINGS]);
+                for &k in &self.neighbours[c] {
+                    let x = &counts[k as usize];
+                    if x.wait_exposure >= p.min_exposure && x.wait_exposure > 0.0 {
+                        wn += x.wait_n;
+                        we += (x.wait_exposure - x.wait_present).max(0.0);
+                    }
+                    for d in 0..HEADINGS {
+                        if x.search_exposure[d] >= p.min_exposure && x.search_exposure[d] > 0.0 {
+                            sn[d] += x.search_n[d];
+                            se[d] += x.search_exposure[d];
+                        }
+                    }
+                }
+                let (wa, wb) = pr.wait;
+                let (sa, sb) = pr.search;
+                local.push(LocalMeans {
+                    wait: (wa + wn) / (wb + we),
+                    search: std::array::from_fn(|d| (sa + sn[d]) / (sb + se[d])),
+                });
+            }
+        }
+        self.local = local;
+    }
+
+    /// The wait prior (shape, rate) of one (cell, bin).
+    fn wait_prior(&self, cell: usize, bin: usize) -> (f64, f64) {
+        let (a, b) = self.priors[bin].wait;
+        match self.local.get(bin * self.cells + cell) {
+            Some(l) if l.wait > 0.0 => (a, a / l.wait),
+            _ => (a, b),
+        }
+    }
+
+    /// The search prior (shape, rate) of one (cell, bin, heading).
+    fn search_prior(&self, cell: usize, bin: usize, heading: usize) -> (f64, f64) {
+        let (a, b) = self.priors[bin].search;
+        match self.local.get(bin * self.cells + cell) {
+            Some(l) if l.search[heading] > 0.0 => (a, a / l.search[heading]),
+            _ => (a, b),
+        }
+    }
+
+    /// The per-bin dispersion of the search hazards over time.
+    pub fn search_dispersion(&self) -> &[f64] {
+        &self.search_dispersion
+    }
+
+    /// The per-bin dispersion of the arrival rates over time.
+    pub fn dispersion(&self) -> &[f64] {
+        &self.dispersion
+    }
+
+    fn fit_priors(&mut self) {
+        let p = self.params;
+        self.priors = (0..self.bins)
+            .map(|b| {
+                let counts = &self.counts[b * self.cells..(b + 1) * self.cells];
+                let wait: Vec<(f64, f64)> = counts
+                    .iter()
+                    .filter(|c| c.wait_exposure >= p.min_exposure && c.wait_exposure > 0.0)
+                    .map(|c| (c.wait_n, (c.wait_exposure - c.wait_present).max(0.0)))
+                    .filter(|&(_, e)| e > 0.0)
+                    .collect();
+                let search: Vec<(f64, f64)> = counts
+                    .iter()
+                    .flat_map(|c| (0..HEADINGS).map(move |d| (c.search_n[d], c.search_exposure[d])))
+                    .filter(|&(_, e)| e >= p.min_exposure && e > 0.0)
+                    .collect();
+                Priors {
+                    wait: fit_prior(&wait, p.alpha0, p.beta0),
+                    search: fit_prior(&search, p.alpha0, p.beta0),
+                }
+            })
+            .collect();
+        self.fit_local();
     }
 
     /// A layer from stored counts (bin-major), validated: every number finite and ≥ 0, and no
@@ -205,6 +435,8 @@ impl FoundLayer {
         cells: usize,
         bins: usize,
         counts: Vec<FoundCounts>,
+        dispersion: Vec<f64>,
+        search_dispersion: Vec<f64>,
     ) -> Result<Self, ModelError> {
         params.validate()?;
         if counts.len() != cells * bins {
@@ -250,12 +482,19 @@ impl FoundLayer {
                 });
             }
         }
-        Ok(Self {
+        let mut layer = Self {
             params,
             cells,
             bins,
             counts,
-        })
+            dispersion: vec![0.0; bins],
+            search_dispersion: vec![0.0; bins],
+            priors: Vec::new(),
+            neighbours: Vec::new(),
+            local: Vec::new(),
+        };
+        layer.finish(dispersion, search_dispersion)?;
+        Ok(layer)
     }
 
     /// The parameters the layer was learned with.
@@ -306,10 +545,12 @@ impl FoundLayer {
     pub fn wait(&self, cell: usize, bin: usize) -> WaitFound {
         let c = self.at(cell, bin);
         let p = &self.params;
+        let (a0, b0) = self.wait_prior(cell, bin);
         WaitFound {
-            alpha: p.alpha0 + c.wait_n,
-            beta: p.beta0 + (c.wait_exposure - c.wait_present).max(0.0),
+            alpha: a0 + c.wait_n,
+            beta: b0 + (c.wait_exposure - c.wait_present).max(0.0),
             present: c.wait_present / (c.wait_exposure + p.beta0),
+            dispersion: self.dispersion[bin],
             exposure: c.wait_exposure,
             observed: c.wait_exposure >= p.min_exposure && c.wait_exposure > 0.0,
         }
@@ -320,9 +561,10 @@ impl FoundLayer {
         let c = self.at(cell, bin);
         let p = &self.params;
         let e = c.search_exposure[heading];
+        let (a0, b0) = self.search_prior(cell, bin, heading);
         SearchFound {
-            alpha: p.alpha0 + c.search_n[heading],
-            beta: p.beta0 + e,
+            alpha: a0 + c.search_n[heading],
+            beta: b0 + e,
             exposure: e,
             observed: e >= p.min_exposure && e > 0.0,
         }
@@ -356,29 +598,7 @@ impl FoundLayer {
             scores: RateField::new(geometry, bin, scores),
             wait,
             search,
-        }
-    }
-
-    /// The same layer merged into one bin (the whole-day model): counts summed over bins.
-    pub fn merged(&self) -> Self {
-        let mut counts = vec![FoundCounts::default(); self.cells];
-        for b in 0..self.bins {
-            for (c, out) in counts.iter_mut().enumerate() {
-                let s = self.at(c, b);
-                out.wait_n += s.wait_n;
-                out.wait_present += s.wait_present;
-                out.wait_exposure += s.wait_exposure;
-                for d in 0..HEADINGS {
-                    out.search_n[d] += s.search_n[d];
-                    out.search_exposure[d] += s.search_exposure[d];
-                }
-            }
-        }
-        Self {
-            params: self.params,
-            cells: self.cells,
-            bins: 1,
-            counts,
+            search_dispersion: self.search_dispersion[bin],
         }
     }
 }
@@ -395,6 +615,9 @@ pub struct WaitFound {
     pub beta: f64,
     /// Chance p0 that someone findable is already there when the robot arrives.
     pub present: f64,
+    /// Squared coefficient of variation of the arrival rate over time (see
+    /// [`FoundLayer::dispersion`]).
+    pub dispersion: f64,
     /// Seconds of exposure.
     pub exposure: f64,
     /// Whether the exposure reaches the threshold.
@@ -407,13 +630,23 @@ impl WaitFound {
         self.alpha / self.beta
     }
 
+    /// The shape of the predictive mixture: the rate at a random time is the posterior's
+    /// (shape α) times an independent time factor of mean 1 and squared coefficient of
+    /// variation d; their product is approximated by the Gamma of the same mean and variance,
+    /// shape 1/((1 + 1/α)(1 + d) − 1).
+    pub fn mixture_shape(&self) -> f64 {
+        1.0 / ((1.0 + 1.0 / self.alpha) * (1.0 + self.dispersion) - 1.0)
+    }
+
     /// Posterior predictive probability that nobody has been found `t` seconds after arrival:
-    /// 1 before τ, then (1 − p0)·(β/(β + t − τ))^α.
+    /// 1 before τ, then (1 − p0)·(1 + λ(t − τ)/a)^−a with λ = α/β and a the
+    /// [`Self::mixture_shape`].
     pub fn survival(&self, t: f64, tau: f64) -> f64 {
         if t < tau {
             return 1.0;
         }
-        (1.0 - self.present) * (self.beta / (self.beta + (t - tau))).powf(self.alpha)
+        let a = self.mixture_shape();
+        (1.0 - self.present) * (1.0 + self.rate() * (t - tau) / a).powf(-a)
     }
 
     /// The planner's ranking value of the cell: the constant rate that finds someone with the
@@ -454,9 +687,17 @@ pub struct FoundField {
     scores: RateField,
     wait: Vec<WaitFound>,
     search: Vec<[SearchFound; HEADINGS]>,
+    search_dispersion: f64,
 }
 
 impl FoundField {
+    /// The squared coefficient of variation over time of the search hazards: a search's
+    /// cumulative hazard Λ is scaled by a time factor of mean 1 and this variance, so its
+    /// survival is (1 + dΛ)^(−1/d).
+    pub fn search_dispersion(&self) -> f64 {
+        self.search_dispersion
+    }
+
     /// The parameters the layer was learned with (τ, r, v̄).
     pub fn params(&self) -> &FoundParams {
         &self.params
@@ -544,6 +785,7 @@ mod tests {
             alpha: 2.5,
             beta: 101.0,
             present: 0.2,
+            dispersion: 0.0,
             exposure: 100.0,
             observed: true,
         };
@@ -556,7 +798,7 @@ mod tests {
     }
 
     #[test]
-    fn layer_validation_and_merge() {
+    fn layer_validation() {
         let p = FoundParams::default();
         assert!(FoundLayer::new(p, 2, 2).is_ok());
         let bad = FoundParams {
@@ -573,20 +815,45 @@ mod tests {
         let mut c = vec![FoundCounts::default(); 4];
         c[3].wait_present = 5.0;
         c[3].wait_exposure = 4.0;
-        assert!(FoundLayer::from_counts(p, 2, 2, c.clone()).is_err());
+        assert!(FoundLayer::from_counts(p, 2, 2, c.clone(), vec![0.0; 2], vec![0.0; 2]).is_err());
         c[3].wait_exposure = 100.0;
         c[1].wait_n = 3.0;
         c[1].wait_exposure = 50.0;
         c[1].search_n[2] = 1.0;
         c[1].search_exposure[2] = 70.0;
-        let layer = FoundLayer::from_counts(p, 2, 2, c).unwrap();
-        let m = layer.merged();
-        assert_eq!(m.bins(), 1);
-        assert_eq!(m.at(1, 0).wait_exposure, 150.0);
-        assert_eq!(m.at(1, 0).wait_n, 3.0);
-        assert!(m.wait(1, 0).observed);
+        assert!(FoundLayer::from_counts(p, 2, 2, c.clone(), vec![0.0], vec![0.0; 2]).is_err());
+        assert!(
+            FoundLayer::from_counts(p, 2, 2, c.clone(), vec![0.0, -1.0], vec![0.0; 2]).is_err()
+        );
+        let layer = FoundLayer::from_counts(p, 2, 2, c, vec![0.0, 0.5], vec![0.0; 2]).unwrap();
         assert!(!layer.wait(1, 0).observed, "50 s < 60 s");
+        assert!(layer.wait(1, 1).observed);
+        assert_eq!(layer.wait(1, 1).dispersion, 0.5);
         assert!(layer.search(1, 0, 2).observed);
-        assert!((layer.search(1, 0, 2).rate() - 1.5 / 71.0).abs() < 1e-15);
+        // Too few cells to fit a prior: (α0, β0) with β0 raised to α0 over the pooled mean.
+        let s = layer.search(1, 0, 2);
+        let pooled = 1.5 / 71.0;
+        assert!((s.alpha - 1.5).abs() < 1e-12);
+        assert!((s.beta - (0.5 / pooled + 70.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn priors_fitted_to_many_cells_follow_the_spread_of_the_rates() {
+        // 40 cells watched 1000 s each: half with rate 0.01, half with 0.001.
+        let p = FoundParams::default();
+        let counts: Vec<FoundCounts> = (0..40)
+            .map(|k| FoundCounts {
+                wait_n: if k % 2 == 0 { 10.0 } else { 1.0 },
+                wait_exposure: 1000.0,
+                ..FoundCounts::default()
+            })
+            .collect();
+        let layer = FoundLayer::from_counts(p, 40, 1, counts, vec![0.0], vec![0.0]).unwrap();
+        let (a, b) = layer.priors[0].wait;
+        // Mean 0.0055; the rates' variance 2.0e-5 gives a ≈ 0.0055² / 2.0e-5 ≈ 1.5.
+        assert!((a / b - 0.0055).abs() < 1e-12);
+        assert!(a > 1.0 && a < 2.5, "{a}");
+        // A cell with nothing in 1000 s is then far below the pooled mean.
+        assert!(layer.wait(1, 0).rate() < 0.003);
     }
 }

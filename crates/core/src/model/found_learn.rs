@@ -48,6 +48,10 @@ pub struct FoundStats {
     pub observed_cells: usize,
 }
 
+/// Longest piece of a watch over which the spread of the counts over time is measured,
+/// seconds: a rate is taken as constant within five minutes.
+const SPREAD_WINDOW: f64 = 300.0;
+
 /// Watched step intervals `[a, b]` (inclusive, absolute step indices) of every model cell.
 type Watches = Vec<Vec<(i64, i64)>>;
 
@@ -469,6 +473,8 @@ fn count(
     // Per watch [w0, w1]: the eligible times U = [w0 + lead + τ, w1] (F there depends only on
     // what was watched); exposure |U|, present-seconds |U ∩ {F = 1}|, arrivals = the times F
     // turns on inside U.
+    // Per watch (cell, bin, arrivals, seconds nobody findable was there), for `dispersion`.
+    let mut per_watch: Vec<(usize, usize, f64, f64)> = Vec::new();
     for (c, spans) in on.iter_mut().enumerate() {
         spans.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.2.cmp(&a.2)));
         let mut merged: Vec<(f64, f64, bool)> = Vec::new();
@@ -483,6 +489,12 @@ fn count(
             add_span(lo, hi, ds, |k, secs| {
                 layer.at_mut(c, bin_of_step(k)).wait_exposure += secs;
             });
+            // Pieces of at most `SPREAD_WINDOW` seconds, for the spread over time.
+            let pieces = ((hi - lo) / SPREAD_WINDOW).ceil().max(1.0) as usize;
+            let piece = (hi - lo) / pieces as f64;
+            let mut n_w = vec![0.0; pieces];
+            let mut present_w = vec![0.0; pieces];
+            let which = |t: f64| (((t - lo) / piece).floor().max(0.0) as usize).min(pieces - 1);
             for &(a, b, entered) in &merged {
                 if b < lo || a > hi {
                     continue;
@@ -490,12 +502,27 @@ fn count(
                 add_span(a.max(lo), b.min(hi), ds, |k, secs| {
                     layer.at_mut(c, bin_of_step(k)).wait_present += secs;
                 });
+                // Present seconds per piece.
+                let (x0, x1) = (a.max(lo), b.min(hi));
+                for (q, pres) in present_w.iter_mut().enumerate() {
+                    let (p0, p1) = (lo + q as f64 * piece, lo + (q + 1) as f64 * piece);
+                    *pres += (x1.min(p1) - x0.max(p0)).max(0.0);
+                }
                 if entered && a > lo && a <= hi {
                     layer.at_mut(c, bin_of_step(step_of(a))).wait_n += 1.0;
+                    n_w[which(a)] += 1.0;
+                }
+            }
+            if hi > lo {
+                for q in 0..pieces {
+                    let start = lo + q as f64 * piece;
+                    let off = (piece - present_w[q]).max(0.0);
+                    per_watch.push((c, bin_of_step(step_of(start)), n_w[q], off));
                 }
             }
         }
     }
+    let dispersion = dispersion(&layer, &per_watch, bins.count());
     // Searching.
     let h = f.half_crossing(g.resolution());
     let big_h = h + tau + f.lead;
@@ -537,7 +564,16 @@ fn count(
             if !ok {
                 continue;
             }
-            let list = acc.unwrap_or_default();
+            // Usable passes in pieces of at most `SPREAD_WINDOW` seconds (for the spread).
+            let chunk = ((SPREAD_WINDOW / ds).floor() as i64).max(1);
+            let list: Vec<(i64, i64)> = acc
+                .unwrap_or_default()
+                .into_iter()
+                .flat_map(|(a, b)| {
+                    (0..=(b - a) / chunk)
+                        .map(move |q| (a + q * chunk, (a + (q + 1) * chunk - 1).min(b)))
+                })
+                .collect();
             for &(a, b) in &list {
                 for k in a..=b {
                     layer.at_mut(c, bin_of_step(k)).search_exposure[d] += 2.0 * h;
@@ -546,6 +582,7 @@ fn count(
             usable[c * HEADINGS + d] = list;
         }
     }
+    let mut pass_counts: Vec<Vec<f64>> = usable.iter().map(|l| vec![0.0; l.len()]).collect();
     let reach = r + f.speed * h;
     let mut cands: Vec<usize> = Vec::new();
     for tr in &tracks {
@@ -600,6 +637,9 @@ fn count(
                         if u - since + eps >= tau {
                             if u >= uc - h - eps {
                                 layer.at_mut(c, bin_of_step(k)).search_n[d] += 1.0;
+                                let list = &usable[c * HEADINGS + d];
+                                pass_counts[c * HEADINGS + d]
+                                    [list.partition_point(|iv| iv.1 < k)] += 1.0;
                                 stats.search_finds += 1.0;
                             }
                             break;
@@ -616,10 +656,111 @@ fn count(
             stats.wait_exposure += x.wait_exposure;
         }
     }
+    // The same spread for searching, between the runs of consecutive usable passes.
+    let mut search_watches: Vec<(usize, usize, usize, f64, f64)> = Vec::new();
+    for (idx, list) in usable.iter().enumerate() {
+        for (i, &(a, b)) in list.iter().enumerate() {
+            let e = (b - a + 1) as f64 * 2.0 * h;
+            search_watches.push((
+                idx / HEADINGS,
+                idx % HEADINGS,
+                bin_of_step(a),
+                pass_counts[idx][i],
+                e,
+            ));
+        }
+    }
+    let search_sums = search_spread(&layer, &search_watches, bins.count());
+    let (dispersion, search_dispersion) = spreads(&dispersion, &search_sums);
+    layer
+        .finish(dispersion, search_dispersion)
+        .map_err(LearnError::Param)?;
     stats.observed_cells = (0..g.len())
         .filter(|&c| (0..bins.count()).any(|b| layer.wait(c, b).observed))
         .count();
     Ok((layer, stats))
+}
+
+/// The squared coefficient of variation of the arrival rates over time, per bin, from the
+/// pieces of watches `(cell, bin, arrivals, seconds nobody findable was there)` of the
+/// observed cells: when the rate during a piece is the cell's rate times a factor of mean 1
+/// and variance d, the counts vary between pieces by d·m² beyond Poisson (see
+/// [`spread_term`]; 0 when the data show no extra spread).
+fn dispersion(
+    layer: &FoundLayer,
+    watches: &[(usize, usize, f64, f64)],
+    bins: usize,
+) -> Vec<(f64, f64)> {
+    let min = layer.params().min_exposure;
+    let mut acc = vec![(0.0, 0.0); bins];
+    for &(c, b, n, o) in watches {
+        let x = layer.at(c, b);
+        if x.wait_exposure < min {
+            continue;
+        }
+        let off = (x.wait_exposure - x.wait_present).max(0.0);
+        spread_term(&mut acc[b], n, o, x.wait_n, off);
+    }
+    acc
+}
+
+/// Adds one watch (n events in e seconds, of a cell with `total_n` in `total_e`) to the
+/// method-of-moments sums of the spread: with the leave-one-out expectation
+/// m = (N − n)·e/(E − e), E[(n − m)²] = Var n + Var m = m + d·m² + m·e/(E − e) (to first
+/// order), so Σ((n − m)² − m − m·e/(E − e)) / Σ m² estimates d without the downward bias of
+/// fitting the cell's rate to the same watch.
+fn spread_term(acc: &mut (f64, f64), n: f64, e: f64, total_n: f64, total_e: f64) {
+    let rest = total_e - e;
+    if rest <= 0.0 || e <= 0.0 || total_n - n <= 0.0 {
+        return;
+    }
+    let m = (total_n - n) * e / rest;
+    acc.0 += (n - m).powi(2) - m - m * e / rest;
+    acc.1 += m * m;
+}
+
+/// [`dispersion`] for searching: watches `(cell, heading, bin, finds, seconds)`.
+fn search_spread(
+    layer: &FoundLayer,
+    watches: &[(usize, usize, usize, f64, f64)],
+    bins: usize,
+) -> Vec<(f64, f64)> {
+    let min = layer.params().min_exposure;
+    let mut acc = vec![(0.0, 0.0); bins];
+    for &(c, d, b, n, e) in watches {
+        let x = layer.at(c, b);
+        if x.search_exposure[d] < min {
+            continue;
+        }
+        spread_term(&mut acc[b], n, e, x.search_n[d], x.search_exposure[d]);
+    }
+    acc
+}
+
+/// The spreads of waiting and searching per bin from their method-of-moments sums. Arrivals
+/// are rare, so the wait estimate is often uninformative: when its information (Σ m²) is less
+/// than a tenth of the search estimate's, the pooled estimate of both is used for waiting
+/// (the time factor is mostly the building's: lunch, lectures).
+fn spreads(wait: &[(f64, f64)], search: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
+    let est = |(a, d): (f64, f64)| {
+        if d > 0.0 {
+            (a / d).clamp(0.0, 100.0)
+        } else {
+            0.0
+        }
+    };
+    let w = wait
+        .iter()
+        .zip(search)
+        .map(|(&w, &s)| {
+            if w.1 >= 0.1 * s.1 {
+                est(w)
+            } else {
+                est((w.0 + s.0, w.1 + s.1))
+            }
+        })
+        .collect();
+    (w, search.iter().map(|&s| est(s)).collect())
 }
 
 /// The unit vector of heading `d` in the world frame of grid `g` (headings are in the grid's

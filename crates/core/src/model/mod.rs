@@ -484,6 +484,8 @@ impl PeopleModel {
             });
         }
         found::check_bins(&layer, &self.bins)?;
+        let mut layer = layer;
+        layer.localize(&self.geometry);
         self.found = Some(layer);
         Ok(())
     }
