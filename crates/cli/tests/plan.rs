@@ -285,3 +285,88 @@ fn bad_plan_inputs_fail_cleanly_and_write_nothing() {
     assert_clean_failure(&r, &["does not cover the map"]);
     assert!(!out.exists());
 }
+
+/// The parts of a plan.json that describe the plan (no timings or parameters), with every
+/// 20th point of the curves, as stored in `tests/data/occurrence_plans_v0_1.json`.
+fn plan_digest(plan: &serde_json::Value) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for k in [
+        "strategy",
+        "help_location",
+        "places",
+        "order",
+        "tree",
+        "candidates",
+        "warnings",
+    ] {
+        out.insert(k.into(), plan[k].clone());
+    }
+    for k in ["prediction", "exact"] {
+        let thinned: serde_json::Map<String, serde_json::Value> = plan[k]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(kk, v)| {
+                let v = match v.as_array() {
+                    Some(a) => serde_json::Value::Array(a.iter().step_by(20).cloned().collect()),
+                    None => v.clone(),
+                };
+                (kk.clone(), v)
+            })
+            .collect();
+        out.insert(k.into(), serde_json::Value::Object(thinned));
+    }
+    serde_json::Value::Object(out)
+}
+
+/// `--rates occurrence` (and `auto` on a model without the found-person layer) plans exactly
+/// as version 0.1 did before the layer existed: the stored plans were made by that version
+/// from the same map and model, for every strategy at two help locations.
+#[test]
+fn occurrence_rates_reproduce_the_plans_made_before_the_found_layer() {
+    let golden: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/occurrence_plans_v0_1.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model) = small_world(dir.path());
+    let mut compared = 0;
+    for (at, tag) in [("3,5", "3_5"), ("14,2", "14_2")] {
+        for s in ["psbt", "psbt-exact", "gm", "gc", "rnd", "w", "nw"] {
+            for rates in ["occurrence", "auto"] {
+                let out = dir.path().join(format!("{s}_{tag}_{rates}"));
+                let r = run(&[
+                    "plan",
+                    "--map",
+                    map.to_str().unwrap(),
+                    "--model",
+                    model.to_str().unwrap(),
+                    "--at",
+                    at,
+                    "--strategy",
+                    s,
+                    "--bin",
+                    "9",
+                    "--rates",
+                    rates,
+                    "--out",
+                    out.to_str().unwrap(),
+                ]);
+                assert!(r.ok, "{s} at {at}: {}", r.stderr);
+                let plan: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap())
+                        .unwrap();
+                assert_eq!(
+                    plan_digest(&plan),
+                    golden[format!("{s}_{tag}")],
+                    "{s} at {at} with --rates {rates}"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 28);
+}

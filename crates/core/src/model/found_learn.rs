@@ -5,9 +5,9 @@
 //!    model cell is *watched* during step k when its whole detection zone was in view of the
 //!    observer: for a robot, its centre lies within `training_range − r` of the robot's pose
 //!    at the step's middle and every point of the zone (the centre and 16 points at r/2 and r,
-//!    as far as they are in view from the centre) is in line of sight from the robot; for a
-//!    fixed sensor, every point of the zone lies in a mask cell. Consecutive watched steps make
-//!    a watch.
+//!    as far as they are on the grid and in view from the centre) is in line of sight from the
+//!    robot; a fixed sensor watches every mask cell all the time. Consecutive watched steps
+//!    make a watch.
 //! 2. **Tracks** are replayed on a grid of [`FoundParams::sample`] seconds, linearly
 //!    interpolated between points at most [`FoundParams::max_gap`] apart (longer gaps: the
 //!    person is not seen).
@@ -75,7 +75,8 @@ fn zone_points(g: &GridGeometry, sight: &Sightlines, r: f64) -> Vec<Vec<Point>> 
                 for d in 0..HEADINGS {
                     let a = d as f64 * std::f64::consts::FRAC_PI_4;
                     let p = Point::new(centre.x + rho * r * a.cos(), centre.y + rho * r * a.sin());
-                    if sight.line_of_sight(centre, p) {
+                    // Outside the grid is outside the world: nobody can be there.
+                    if g.index_of(p).is_some() && sight.line_of_sight(centre, p) {
                         pts.push(p);
                     }
                 }
@@ -194,14 +195,10 @@ pub fn learn_found_static(
     };
     let (k0, k1) = step_span(start, end, learn)?;
     let zones = zone_points(&g, sight, found.detection_radius);
+    // A fixed sensor watches its whole map: every mask cell, over the whole span (zone points
+    // on occupied cells hold nobody, and points off the grid are outside the world).
     let watches: Watches = (0..g.len())
-        .map(|c| {
-            let inside = mask[c]
-                && zones[c]
-                    .iter()
-                    .all(|&z| g.index_of(z).is_some_and(|m| mask[m]));
-            if inside { vec![(k0, k1)] } else { Vec::new() }
-        })
+        .map(|c| if mask[c] { vec![(k0, k1)] } else { Vec::new() })
         .collect();
     let setup = Setup {
         model,
