@@ -18,7 +18,7 @@ pub struct Cli {
 pub enum Command {
     /// The whole pipeline on the built-in demo world, with an HTML report (index.html).
     Demo(crate::commands::demo::DemoArgs),
-    /// Inspect ROS map_server maps.
+    /// Inspect ROS map_server maps, or make one from people tracks.
     #[command(subcommand)]
     Map(MapCommand),
     /// Analyse a behavior tree of SBT tuples: success and failure probability over time, mean times.
@@ -50,6 +50,10 @@ pub enum Command {
 pub enum MapCommand {
     /// Size, resolution, origin, free/occupied/unknown counts and the planning space of a map.
     Info(MapInfoArgs),
+    /// A map for a track dataset that ships none: free over the tracks' bounding box plus a
+    /// margin, with an occupied ring of one cell around it (walls unknown, nothing blocks the
+    /// view). Writes MAP.yaml and MAP.pgm beside it.
+    FromTracks(MapFromTracksArgs),
 }
 
 /// `person-search map info`
@@ -64,4 +68,20 @@ pub struct MapInfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `person-search map from-tracks`
+#[derive(Debug, Args)]
+pub struct MapFromTracksArgs {
+    /// People tracks CSV `t,track_id,x,y` (e.g. from `import eth-ucy|edinburgh`).
+    pub tracks: PathBuf,
+    /// The map_server YAML file to write (the PGM image goes beside it, same name).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Cell side (resolution) in metres.
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    pub cell: f64,
+    /// Free space added around the tracks' bounding box on every side, metres.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    pub margin: f64,
 }

@@ -1,6 +1,9 @@
-//! `person-search map info`.
+//! `person-search map info` and `map from-tracks`.
 
-use crate::util::{assert_clean_failure, io_fixtures, run, shared_data};
+use person_search_core::grid::{Occupancy, Point};
+use person_search_io::map::load_map;
+
+use crate::util::{assert_clean_failure, io_fixtures, run, s, shared_data};
 
 #[test]
 fn map_info_json_on_a_fixture() {
@@ -71,4 +74,152 @@ fn map_info_on_every_real_map() {
             "{file}"
         );
     }
+}
+
+/// A small tracks file: two people, corners at (-3.27, 1.05) and (4.9, 6.0).
+fn write_small_tracks(dir: &std::path::Path) -> std::path::PathBuf {
+    let t = dir.join("tracks.csv");
+    std::fs::write(
+        &t,
+        "t,track_id,x,y\n0,1,-3.27,1.05\n0.4,1,-2.0,2.0\n0.4,2,4.9,6.0\n0.8,2,4.0,5.5\n1.2,1,0.3,3.0\n",
+    )
+    .unwrap();
+    t
+}
+
+#[test]
+fn map_from_tracks_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = write_small_tracks(dir.path());
+    let y = dir.path().join("out/forum.yaml");
+    let r = run(&[
+        "map",
+        "from-tracks",
+        s(&t),
+        "--out",
+        s(&y),
+        "--cell",
+        "0.1",
+        "--margin",
+        "2",
+    ]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(r.stdout.contains("forum.yaml"), "{}", r.stdout);
+    assert!(r.stdout.contains("origin [-5.4, -1.1, 0]"), "{}", r.stdout);
+    assert!(dir.path().join("out/forum.pgm").is_file());
+
+    // `map info` loads it: a grid over the box plus 2 m (and the ring), origin on the cell grid.
+    let r = run(&["map", "info", s(&y), "--json"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["resolution"], 0.1);
+    assert_eq!(v["origin"], serde_json::json!([-5.4, -1.1, 0.0]));
+    let (w, h) = (v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap());
+    assert_eq!((w, h), (125, 93));
+    assert_eq!(v["cells"]["unknown"], 0);
+    assert_eq!(v["cells"]["occupied"].as_u64(), Some(2 * (w + h) - 4));
+    assert_eq!(v["planning"]["regions"], 1);
+
+    let map = load_map(&y).unwrap();
+    let grid = &map.grid;
+    let g = *grid.geometry();
+    // Every cell within the margin of a track point's box is free, and so every track point.
+    for (x, yy) in [
+        (-3.27, 1.05),
+        (4.9, 6.0),
+        (0.3, 3.0),
+        (-5.25, -0.93),
+        (6.88, 7.98),
+    ] {
+        assert_eq!(grid.at(Point::new(x, yy)), Occupancy::Free, "({x}, {yy})");
+    }
+    // The border ring is occupied, everything inside it free.
+    for k in 0..g.len() {
+        let (i, j) = g.coords(k);
+        let ring = i == 0 || j == 0 || i + 1 == g.width() || j + 1 == g.height();
+        let want = if ring {
+            Occupancy::Occupied
+        } else {
+            Occupancy::Free
+        };
+        assert_eq!(grid.get(i, j), want, "cell ({i}, {j})");
+    }
+}
+
+#[test]
+fn map_from_tracks_covers_a_real_dataset() {
+    let Some(data) = shared_data("map_from_tracks_covers_a_real_dataset") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = data.join("eth_ucy/zara01/obsmat.txt");
+    let r = run(&["import", "eth-ucy", s(&scene), "--out", s(dir.path())]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let t = dir.path().join("tracks.csv");
+    let y = dir.path().join("map.yaml");
+    let r = run(&["map", "from-tracks", s(&t), "--out", s(&y)]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let map = load_map(&y).unwrap();
+    let points = person_search_io::logs::read_tracks(&t).unwrap();
+    assert!(!points.is_empty());
+    for p in &points {
+        assert_eq!(
+            map.grid.at(Point::new(p.x, p.y)),
+            Occupancy::Free,
+            "({}, {})",
+            p.x,
+            p.y
+        );
+    }
+    // The robot's planning space holds every track point at least 2 m from the border.
+    let space = person_search_core::planning::PlanningSpace::new(&map.grid, 0.3).unwrap();
+    assert_eq!(space.region_sizes().len(), 1);
+}
+
+#[test]
+fn map_from_tracks_bad_inputs_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = write_small_tracks(dir.path());
+    let out = dir.path().join("m.yaml");
+    let o = s(&out);
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["--cell", "0"], &["--cell", "0"]),
+        (&["--cell", "-0.1"], &["--cell"]),
+        (&["--cell", "NaN"], &["--cell", "NaN"]),
+        (&["--cell", "inf"], &["--cell"]),
+        (&["--margin", "-1"], &["--margin"]),
+        (&["--margin", "inf"], &["--margin"]),
+        (&["--margin", "NaN"], &["--margin"]),
+        // 15 m at 0.1 mm: over the grid side limit.
+        (&["--cell", "0.0001"], &["tracks.csv", "--cell", "32768"]),
+        (&["--margin", "1e12"], &["tracks.csv", "--margin"]),
+    ];
+    for (extra, parts) in cases {
+        let mut args = vec!["map", "from-tracks", s(&t), "--out", o];
+        args.extend_from_slice(extra);
+        let r = run(&args);
+        assert_clean_failure(&r, parts);
+    }
+    // No points: a header only, an empty file, a missing file.
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "t,track_id,x,y\n").unwrap();
+    let r = run(&["map", "from-tracks", s(&empty), "--out", o]);
+    assert_clean_failure(&r, &["empty.csv"]);
+    let blank = dir.path().join("blank.csv");
+    std::fs::write(&blank, "").unwrap();
+    let r = run(&["map", "from-tracks", s(&blank), "--out", o]);
+    assert_clean_failure(&r, &["blank.csv"]);
+    let missing = dir.path().join("missing.csv");
+    let r = run(&["map", "from-tracks", s(&missing), "--out", o]);
+    assert_clean_failure(&r, &["missing.csv", "cannot read"]);
+    // A non-finite coordinate.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "t,track_id,x,y\n0,1,inf,2\n").unwrap();
+    let r = run(&["map", "from-tracks", s(&bad), "--out", o]);
+    assert_clean_failure(&r, &["bad.csv"]);
+    // --out names a folder.
+    let r = run(&["map", "from-tracks", s(&t), "--out", s(dir.path())]);
+    assert_clean_failure(&r, &["--out"]);
+    assert!(!out.exists());
+    assert!(!dir.path().join("m.pgm").exists());
 }

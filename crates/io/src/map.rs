@@ -415,6 +415,24 @@ fn threshold(meta: &MapMeta, occ: f64) -> (Occupancy, i8) {
 /// # Errors
 /// Any I/O error, with the file name.
 pub fn write_map(dir: &Path, stem: &str, grid: &OccupancyGrid) -> std::io::Result<PathBuf> {
+    let yaml_path = dir.join(format!("{stem}.yaml"));
+    write_map_yaml(&yaml_path, grid)?;
+    Ok(yaml_path)
+}
+
+/// Writes a grid as the map_server YAML file `yaml_path` with its image beside it: the same
+/// file name with the extension `.pgm` (trinary, as [`write_map`]). The image is written first,
+/// so a YAML file never names a missing image; both are written atomically.
+///
+/// # Errors
+/// Any I/O error, with the file name; `InvalidInput` when `yaml_path` has no file name.
+pub fn write_map_yaml(yaml_path: &Path, grid: &OccupancyGrid) -> std::io::Result<()> {
+    let Some(stem) = yaml_path.file_stem().filter(|s| !s.is_empty()) else {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{}: not a file name", yaml_path.display()),
+        ));
+    };
     let g = grid.geometry();
     let (w, h) = (g.width(), g.height());
     let grey = grid.image_pixels(|c| match c {
@@ -422,15 +440,17 @@ pub fn write_map(dir: &Path, stem: &str, grid: &OccupancyGrid) -> std::io::Resul
         Occupancy::Occupied => 0,
         Occupancy::Unknown => 205,
     });
-    let pgm_name = format!("{stem}.pgm");
-    write_atomic(&dir.join(&pgm_name), &image::encode_pgm(w, h, &grey))?;
+    let pgm_path = yaml_path.with_file_name(format!("{}.pgm", stem.to_string_lossy()));
+    let pgm_name = pgm_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(&pgm_path, &image::encode_pgm(w, h, &grey))?;
     let [ox, oy, yaw] = g.origin();
     let yaml = format!(
         "image: {pgm_name}\nmode: trinary\nresolution: {}\norigin: [{ox}, {oy}, {yaw}]\nnegate: 0\n\
          occupied_thresh: 0.65\nfree_thresh: 0.196\n",
         g.resolution()
     );
-    let yaml_path = dir.join(format!("{stem}.yaml"));
-    write_atomic(&yaml_path, yaml.as_bytes())?;
-    Ok(yaml_path)
+    write_atomic(yaml_path, yaml.as_bytes())
 }

@@ -20,6 +20,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&a),
         Command::Map(MapCommand::Info(a)) => map::info(&a),
+        Command::Map(MapCommand::FromTracks(a)) => map::from_tracks(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::Learn(a) => learn::run(&a),
         Command::Plan(a) => plan::run(&a),
