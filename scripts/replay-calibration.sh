@@ -19,8 +19,11 @@
 # the script
 #
 #  1. imports the tracks (OUT/<name>/tracks.csv, map frame, seconds);
-#  2. makes a map where the dataset has none: `map from-tracks` (0.1 m cells, 2 m margin, all
-#     free inside an occupied 1-cell border: walls unknown, nothing blocks the view);
+#  2. makes a map where the dataset has none: `map from-tracks` (0.1 m cells, all free inside an
+#     occupied 1-cell border: walls unknown, nothing blocks the view) with a 4 m margin, not the
+#     command's default 2 m: the found-person layer watches a cell only when its whole r = 2 m
+#     detection disc lies on 1 m model cells whose centres are free, so with 2 m the busiest cells
+#     (the entries, at the edge of the camera view) were never observed for waiting;
 #  3. learns the model with the found-person layer from the same tracks: `learn --static` with ONE
 #     time bin over the whole log (bin length = period = max(86400 s, the log's last time)), and
 #     `[found] join_gap = 0` (OUT/replay.toml): `learn` stitches tracker breaks shorter than
@@ -40,7 +43,9 @@
 #     gap mean exact p_s,T(t_max) − share found and back by t_max (criterion |gap| <= 0.07), and
 #     the reliability diagram over all runs (10 bins of the exact prediction; criterion: the mean
 #     forecast of >= 80 % of the bins with >= 20 runs inside the bin's 95 % Wilson interval).
-#     Written to OUT/pooled.json and OUT/pooled.md, and printed.
+#     Both again over the places whose cell the found layer observed for waiting (the camera
+#     maps of eth and hotel have such places at the edge of the view). Written to
+#     OUT/pooled.json and OUT/pooled.md, and printed.
 #
 # Runtime: about a minute on 2 cores after the build (4 datasets x 6 places x 7 strategies x 40
 # runs = 6,720 replayed runs).
@@ -107,7 +112,7 @@ for entry in "${DATASETS[@]}"; do
     # 2. The map.
     if [[ $map == - ]]; then
         MAP=$D/map.yaml
-        "$BIN" map from-tracks "$T" --out "$MAP" --cell 0.1 --margin 2 | sed 's/^/   /'
+        "$BIN" map from-tracks "$T" --out "$MAP" --cell 0.1 --margin 4 | sed 's/^/   /'
     else
         MAP=$DATA/$map
         echo "   map $MAP"
@@ -131,7 +136,7 @@ for entry in "${DATASETS[@]}"; do
 
     # 4. Tracks on the map, help locations.
     "$PLACES" "$MAP" "$T" --busy 4 --random 2 --min-sep 3 --seed "$SEED" --model "$D/model.json" \
-        > "$D/places.txt" 2> "$D/places.log" || { cat "$D/places.log" >&2; exit 1; }
+        --found-csv "$D/places_found.csv" > "$D/places.txt" 2> "$D/places.log" || { cat "$D/places.log" >&2; exit 1; }
     sed 's/^/   /' "$D/places.log"
     AT=()
     while read -r place; do AT+=(--at "$place"); done < "$D/places.txt"
@@ -144,6 +149,7 @@ for entry in "${DATASETS[@]}"; do
     "$BIN" trials --map "$MAP" --model "$D/model.json" --replay "$T" "${AT[@]}" \
         --runs "$RUNS" --seed "$SEED" --out "$D/trials" > "$D/trials.log"
     grep -E '^(calibration|warning)' "$D/trials.log" | sed 's/^/   /' || true
+    cp "$D/places_found.csv" "$D/trials/places_found.csv"
     echo "   ($((SECONDS - start)) s)"
     POOLED+=("$name=$D/trials")
 done

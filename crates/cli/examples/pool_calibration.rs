@@ -22,6 +22,11 @@
 //!   covered when its mean forecast (the diagonal) lies in the interval; the criterion is at least
 //!   80 % of those bins covered;
 //! - the Brier scores (exact and own) over all runs.
+//!
+//! When a folder holds `places_found.csv` (`place,observed`, from the `replay_places` example),
+//! the per-strategy table and the reliability coverage are repeated over the runs at places whose
+//! cell the found-person layer observed for waiting (`observed_only` in the JSON): a place in an
+//! unobserved cell tests the planner's fallback there, not the estimator.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -51,6 +56,7 @@ struct Run {
     exact: f64,
     own: f64,
     back: bool,
+    observed: bool,
 }
 
 fn field<'a>(row: &'a [&'a str], head: &[&str], name: &str, file: &Path) -> Result<&'a str> {
@@ -59,6 +65,25 @@ fn field<'a>(row: &'a [&'a str], head: &[&str], name: &str, file: &Path) -> Resu
         .position(|h| *h == name)
         .with_context(|| format!("{}: no column `{name}`", file.display()))?;
     Ok(row[k])
+}
+
+/// Reads `places_found.csv` beside `runs.csv`, when there is one: the places in unobserved cells.
+fn read_unobserved(dir: &Path) -> Result<Option<Vec<String>>> {
+    let file = dir.join("places_found.csv");
+    if !file.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&file)
+        .with_context(|| format!("{}: cannot read", file.display()))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        match line.split_once(',') {
+            Some((place, "0")) => out.push(place.to_string()),
+            Some((_, "1")) => {}
+            _ => bail!("{}: line {}: expected `place,0|1`", file.display(), k + 1),
+        }
+    }
+    Ok(Some(out))
 }
 
 /// Reads one `runs.csv`: its runs and t_max.
@@ -74,7 +99,7 @@ fn read_runs(file: &Path, dataset: usize) -> Result<(Vec<Run>, f64)> {
     let t_max = head
         .iter()
         .filter_map(|h| h.strip_prefix("exact_p_s_"))
-        .map(|t| t.parse::<f64>())
+        .map(str::parse::<f64>)
         .collect::<Result<Vec<_>, _>>()
         .with_context(|| format!("{}: a bad exact_p_s_<t> column", file.display()))?
         .into_iter()
@@ -123,6 +148,7 @@ fn read_runs(file: &Path, dataset: usize) -> Result<(Vec<Run>, f64)> {
             exact: num("exact_p_s")?,
             own: num("predicted_p_s")?,
             back,
+            observed: true,
         });
     }
     if runs.is_empty() {
@@ -194,6 +220,19 @@ struct Bin {
 }
 
 #[derive(Serialize)]
+struct Subset {
+    description: &'static str,
+    places_left_out: Vec<String>,
+    runs: usize,
+    strategies: Vec<Row>,
+    gap_criterion_met: bool,
+    reliability: Vec<Bin>,
+    judged_bins: usize,
+    covered_bins: usize,
+    reliability_criterion_met: Option<bool>,
+}
+
+#[derive(Serialize)]
 struct Pooled {
     schema: &'static str,
     t_max: f64,
@@ -209,6 +248,88 @@ struct Pooled {
     reliability_criterion_met: Option<bool>,
     brier_exact: Option<f64>,
     brier_own: Option<f64>,
+    observed_only: Option<Subset>,
+}
+
+/// The pooled rows per strategy.
+fn pooled_rows(runs: &[&Run], strategies: &[String]) -> Vec<Row> {
+    strategies
+        .iter()
+        .filter_map(|s| {
+            let of: Vec<&Run> = runs.iter().copied().filter(|r| &r.strategy == s).collect();
+            (!of.is_empty()).then(|| row("all", s, &of, true))
+        })
+        .collect()
+}
+
+/// The reliability bins of `runs` and the numbers of judged and covered bins.
+fn reliability(runs: &[&Run]) -> (Vec<Bin>, usize, usize) {
+    let exact: Vec<f64> = runs.iter().map(|r| r.exact).collect();
+    let outcome: Vec<bool> = runs.iter().map(|r| r.back).collect();
+    let bins: Vec<Bin> = reliability_bins(&exact, &outcome, BINS)
+        .into_iter()
+        .map(|b| {
+            let judged = b.runs >= MIN_BIN_RUNS;
+            Bin {
+                lo: b.lo,
+                hi: b.hi,
+                runs: b.runs,
+                mean_forecast: b.mean_forecast,
+                realised: b.share,
+                ci95: [b.ci95.lo, b.ci95.hi],
+                judged,
+                covered: judged
+                    .then_some(b.ci95.lo <= b.mean_forecast && b.mean_forecast <= b.ci95.hi),
+            }
+        })
+        .collect();
+    let judged = bins.iter().filter(|b| b.judged).count();
+    let covered = bins.iter().filter(|b| b.covered == Some(true)).count();
+    (bins, judged, covered)
+}
+
+fn criterion(judged: usize, covered: usize) -> Option<bool> {
+    (judged > 0).then_some(covered as f64 >= MIN_COVERED * judged as f64)
+}
+
+fn reliability_md(md: &mut String, bins: &[Bin], judged: usize, covered: usize) {
+    let _ = writeln!(
+        md,
+        "| bin | runs | mean forecast | realised [95 % CI] | diagonal in CI |\n|---|---|---|---|---|"
+    );
+    for b in bins {
+        let _ = writeln!(
+            md,
+            "| {:.1}–{:.1} | {} | {:.3} | {:.3} [{:.3}, {:.3}] | {} |",
+            b.lo,
+            b.hi,
+            b.runs,
+            b.mean_forecast,
+            b.realised,
+            b.ci95[0],
+            b.ci95[1],
+            match b.covered {
+                Some(true) => "yes",
+                Some(false) => "**no**",
+                None => "(too few runs)",
+            }
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nCovered bins: {covered} of {judged} judged ({}); criterion >= {:.0} %: **{}**",
+        if judged > 0 {
+            format!("{:.0} %", 100.0 * covered as f64 / judged as f64)
+        } else {
+            "–".into()
+        },
+        100.0 * MIN_COVERED,
+        match criterion(judged, covered) {
+            Some(true) => "yes",
+            Some(false) => "no",
+            None => "no bin judged",
+        }
+    );
 }
 
 fn strategies_of(runs: &[Run]) -> Vec<String> {
@@ -291,9 +412,18 @@ fn run() -> Result<()> {
     }
     let mut runs = Vec::new();
     let mut t_max: Option<f64> = None;
-    for (k, (_, dir)) in inputs.iter().enumerate() {
+    let mut split = false;
+    let mut left_out = Vec::new();
+    for (k, (name, dir)) in inputs.iter().enumerate() {
         let file = dir.join("runs.csv");
-        let (r, t) = read_runs(&file, k)?;
+        let (mut r, t) = read_runs(&file, k)?;
+        if let Some(unobserved) = read_unobserved(dir)? {
+            split = true;
+            for run in &mut r {
+                run.observed = !unobserved.contains(&run.place);
+            }
+            left_out.extend(unobserved.iter().map(|p| format!("{name}/{p}")));
+        }
         if let Some(t0) = t_max
             && (t0 - t).abs() > 1e-9
         {
@@ -308,14 +438,9 @@ fn run() -> Result<()> {
     let t_max = t_max.expect("inputs");
     let names: Vec<String> = inputs.iter().map(|(n, _)| n.clone()).collect();
     let strategies = strategies_of(&runs);
+    let all: Vec<&Run> = runs.iter().collect();
 
-    let pooled: Vec<Row> = strategies
-        .iter()
-        .map(|s| {
-            let of: Vec<&Run> = runs.iter().filter(|r| &r.strategy == s).collect();
-            row("all", s, &of, true)
-        })
-        .collect();
+    let pooled = pooled_rows(&all, &strategies);
     let mut per_dataset = Vec::new();
     for (k, name) in names.iter().enumerate() {
         for s in &strategies {
@@ -328,28 +453,26 @@ fn run() -> Result<()> {
             }
         }
     }
+    let (bins, judged, covered) = reliability(&all);
     let exact: Vec<f64> = runs.iter().map(|r| r.exact).collect();
     let own: Vec<f64> = runs.iter().map(|r| r.own).collect();
     let outcome: Vec<bool> = runs.iter().map(|r| r.back).collect();
-    let bins: Vec<Bin> = reliability_bins(&exact, &outcome, BINS)
-        .into_iter()
-        .map(|b| {
-            let judged = b.runs >= MIN_BIN_RUNS;
-            Bin {
-                lo: b.lo,
-                hi: b.hi,
-                runs: b.runs,
-                mean_forecast: b.mean_forecast,
-                realised: b.share,
-                ci95: [b.ci95.lo, b.ci95.hi],
-                judged,
-                covered: judged
-                    .then_some(b.ci95.lo <= b.mean_forecast && b.mean_forecast <= b.ci95.hi),
-            }
-        })
-        .collect();
-    let judged = bins.iter().filter(|b| b.judged).count();
-    let covered = bins.iter().filter(|b| b.covered == Some(true)).count();
+    let observed_only = split.then(|| {
+        let kept: Vec<&Run> = runs.iter().filter(|r| r.observed).collect();
+        let rows = pooled_rows(&kept, &strategies);
+        let (bins, judged, covered) = reliability(&kept);
+        Subset {
+            description: "runs at places whose cell the found-person layer observed for waiting",
+            places_left_out: left_out.clone(),
+            runs: kept.len(),
+            gap_criterion_met: !rows.is_empty() && rows.iter().all(|r| r.pass == Some(true)),
+            strategies: rows,
+            reliability_criterion_met: criterion(judged, covered),
+            reliability: bins,
+            judged_bins: judged,
+            covered_bins: covered,
+        }
+    });
     let report = Pooled {
         schema: "person-search/pooled-calibration/1",
         t_max,
@@ -359,13 +482,13 @@ fn run() -> Result<()> {
         gap_criterion_met: pooled.iter().all(|r| r.pass == Some(true)),
         strategies: pooled,
         per_dataset,
-        reliability_criterion_met: (judged > 0)
-            .then_some(covered as f64 >= MIN_COVERED * judged as f64),
+        reliability_criterion_met: criterion(judged, covered),
         reliability: bins,
         judged_bins: judged,
         covered_bins: covered,
         brier_exact: brier_score(&exact, &outcome),
         brier_own: brier_score(&own, &outcome),
+        observed_only,
     };
 
     let mut md = String::new();
@@ -395,43 +518,7 @@ fn run() -> Result<()> {
         md,
         "### Reliability over all runs ({BINS} bins of the exact forecast; judged with >= {MIN_BIN_RUNS} runs)\n"
     );
-    let _ = writeln!(
-        md,
-        "| bin | runs | mean forecast | realised [95 % CI] | diagonal in CI |\n|---|---|---|---|---|"
-    );
-    for b in &report.reliability {
-        let _ = writeln!(
-            md,
-            "| {:.1}–{:.1} | {} | {:.3} | {:.3} [{:.3}, {:.3}] | {} |",
-            b.lo,
-            b.hi,
-            b.runs,
-            b.mean_forecast,
-            b.realised,
-            b.ci95[0],
-            b.ci95[1],
-            match b.covered {
-                Some(true) => "yes",
-                Some(false) => "**no**",
-                None => "(too few runs)",
-            }
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\nCovered bins: {covered} of {judged} judged ({}); criterion >= {:.0} %: **{}**",
-        if judged > 0 {
-            format!("{:.0} %", 100.0 * covered as f64 / judged as f64)
-        } else {
-            "–".into()
-        },
-        100.0 * MIN_COVERED,
-        match report.reliability_criterion_met {
-            Some(true) => "yes",
-            Some(false) => "no",
-            None => "no bin judged",
-        }
-    );
+    reliability_md(&mut md, &report.reliability, judged, covered);
     let fmt = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.3}"));
     let _ = writeln!(
         md,
@@ -439,6 +526,26 @@ fn run() -> Result<()> {
         fmt(report.brier_exact),
         fmt(report.brier_own)
     );
+    if let Some(sub) = &report.observed_only {
+        let _ = writeln!(
+            md,
+            "### Only places in cells the found layer observed for waiting ({} runs; left out: {})\n",
+            sub.runs,
+            if sub.places_left_out.is_empty() {
+                "none".to_string()
+            } else {
+                sub.places_left_out.join(", ")
+            }
+        );
+        md.push_str(&table(&sub.strategies, false));
+        let _ = writeln!(
+            md,
+            "\nGap criterion met by every strategy: **{}**\n",
+            if sub.gap_criterion_met { "yes" } else { "no" }
+        );
+        reliability_md(&mut md, &sub.reliability, sub.judged_bins, sub.covered_bins);
+        md.push('\n');
+    }
     let _ = writeln!(md, "### Per dataset and strategy\n");
     md.push_str(&table(&report.per_dataset, true));
     print!("{md}");

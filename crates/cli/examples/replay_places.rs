@@ -3,7 +3,7 @@
 //!
 //! ```sh
 //! cargo run --release --example replay_places -- MAP.yaml TRACKS.csv [--busy 4] [--random 2] \
-//!     [--min-sep 3] [--seed 1] [--robot-radius 0.3] [--model MODEL.json]
+//!     [--min-sep 3] [--seed 1] [--robot-radius 0.3] [--model MODEL.json [--found-csv FILE]]
 //! ```
 //!
 //! The report goes to standard error; standard output gets one help location a line,
@@ -28,8 +28,11 @@
 //! shown), each place's cell of the layer is reported: its waiting exposure, arrivals, chance
 //! that someone is already there, and whether it is observed for waiting; a place in an
 //! unobserved cell gets a warning (the planner then knows nothing of waiting there).
+//! `--found-csv FILE` writes `place,observed` (1 when the place's cell is observed for waiting in
+//! every bin), which `pool_calibration` reads to split its pooled numbers.
 
 use std::collections::HashMap;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,6 +44,9 @@ use person_search_io::map::load_map;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Track points in a 1 m cell: count, sum of x, sum of y.
+type CellSum = (usize, f64, f64);
+
 struct Options {
     map: PathBuf,
     tracks: PathBuf,
@@ -50,6 +56,7 @@ struct Options {
     seed: u64,
     robot_radius: f64,
     model: Option<PathBuf>,
+    found_csv: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Options> {
@@ -63,6 +70,7 @@ fn parse_args() -> Result<Options> {
         seed: 1,
         robot_radius: 0.3,
         model: None,
+        found_csv: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -76,6 +84,7 @@ fn parse_args() -> Result<Options> {
                 o.robot_radius = value("--robot-radius")?.parse().context("--robot-radius")?;
             }
             "--model" => o.model = Some(value("--model")?.into()),
+            "--found-csv" => o.found_csv = Some(value("--found-csv")?.into()),
             s if s.starts_with("--") => bail!("unknown option {s}"),
             _ => positional.push(PathBuf::from(a)),
         }
@@ -102,12 +111,11 @@ fn run() -> Result<()> {
     let (mut free, mut passable, mut off) = (0usize, 0usize, 0usize);
     for p in &points {
         let q = Point::new(p.x, p.y);
-        match g.index_of(q) {
-            None => off += 1,
-            Some(_) => {
-                free += usize::from(grid.at(q) == Occupancy::Free);
-                passable += usize::from(space.is_passable_at(q));
-            }
+        if g.index_of(q).is_none() {
+            off += 1;
+        } else {
+            free += usize::from(grid.at(q) == Occupancy::Free);
+            passable += usize::from(space.is_passable_at(q));
         }
     }
     let n = points.len() as f64;
@@ -148,7 +156,7 @@ fn run() -> Result<()> {
     };
 
     // 1. The busiest 1 m cells.
-    let mut cells: HashMap<(i64, i64), (usize, f64, f64)> = HashMap::new();
+    let mut cells: HashMap<(i64, i64), CellSum> = HashMap::new();
     for p in &points {
         let e = cells
             .entry((p.y.floor() as i64, p.x.floor() as i64))
@@ -157,7 +165,7 @@ fn run() -> Result<()> {
         e.1 += p.x;
         e.2 += p.y;
     }
-    let mut ranked: Vec<((i64, i64), (usize, f64, f64))> = cells.into_iter().collect();
+    let mut ranked: Vec<((i64, i64), CellSum)> = cells.into_iter().collect();
     ranked.sort_by(|a, b| b.1.0.cmp(&a.1.0).then(a.0.cmp(&b.0)));
     for ((row, col), (count, sx, sy)) in &ranked {
         if chosen.len() == o.busy {
@@ -207,7 +215,17 @@ fn run() -> Result<()> {
         eprintln!("warning: only {picked} random places found");
     }
     if let Some(file) = &o.model {
-        report_found(file, &chosen)?;
+        let observed = report_found(file, &chosen)?;
+        if let Some(csv) = &o.found_csv {
+            let mut text = String::from("place,observed\n");
+            for ((name, _), seen) in chosen.iter().zip(&observed) {
+                let _ = writeln!(text, "{name},{}", u8::from(*seen));
+            }
+            std::fs::write(csv, text)
+                .with_context(|| format!("{}: cannot write", csv.display()))?;
+        }
+    } else if o.found_csv.is_some() {
+        bail!("--found-csv needs --model");
     }
     for (name, q) in &chosen {
         println!("{name}={},{}", q.x, q.y);
@@ -215,13 +233,15 @@ fn run() -> Result<()> {
     Ok(())
 }
 
-/// Reports the found-person layer's waiting posterior at each place.
-fn report_found(file: &std::path::Path, chosen: &[(String, Point)]) -> Result<()> {
+/// Reports the found-person layer's waiting posterior at each place; whether each place's cell
+/// is observed for waiting in every bin.
+fn report_found(file: &std::path::Path, chosen: &[(String, Point)]) -> Result<Vec<bool>> {
     let (model, _) = person_search_io::model_file::read_model(file)?;
     let Some(layer) = model.found() else {
         eprintln!("warning: {} has no found-person layer", file.display());
-        return Ok(());
+        return Ok(vec![false; chosen.len()]);
     };
+    let mut seen = Vec::with_capacity(chosen.len());
     let tau = layer.params().confirm_time;
     let mg = *model.geometry();
     let mut unobserved = 0;
@@ -235,6 +255,7 @@ fn report_found(file: &std::path::Path, chosen: &[(String, Point)]) -> Result<()
             continue;
         };
         let (i, j) = mg.coords(cell);
+        seen.push((0..layer.bins()).all(|b| layer.wait(cell, b).observed));
         for bin in 0..layer.bins() {
             let w = layer.wait(cell, bin);
             let c = layer.at(cell, bin);
@@ -262,7 +283,7 @@ fn report_found(file: &std::path::Path, chosen: &[(String, Point)]) -> Result<()
             layer.observed_count(0)
         );
     }
-    Ok(())
+    Ok(seen)
 }
 
 fn round2(v: f64) -> f64 {

@@ -138,8 +138,8 @@ fn cell_range(lo: f64, hi: f64, cell: f64, margin: f64) -> Option<(i64, usize)> 
     let first = ((lo - margin) / cell - CELL_SLACK).floor() - 1.0;
     let end = ((hi + margin) / cell + CELL_SLACK).floor() + 2.0;
     let n = end - first;
-    // `!(n <= max)` also rejects NaN (infinite bounds).
-    if !(n <= MAX_GRID_SIDE as f64) || !first.is_finite() || first.abs() > 1e15 {
+    // NaN comes from infinite bounds.
+    if n.is_nan() || n > MAX_GRID_SIDE as f64 || !first.is_finite() || first.abs() > 1e15 {
         return None;
     }
     Some((first as i64, n as usize))
@@ -178,7 +178,7 @@ pub fn from_tracks(a: &MapFromTracksArgs) -> Result<()> {
             a.out.display()
         );
     }
-    if a.out.file_stem().is_none_or(|s| s.is_empty()) {
+    if a.out.file_stem().is_none_or(std::ffi::OsStr::is_empty) {
         bail!(
             "--out {}: not a file name (expected the map YAML file to write)",
             a.out.display()
