@@ -54,7 +54,7 @@ pub struct FoundParams {
     /// "already there", not as an arrival (default: 1).
     pub lead: f64,
     /// Longest gap between two points of a track over which the person counts as continuously
-    /// seen, seconds (default: 5).
+    /// seen, seconds (default: 60: a track is one person, as a replay of the log takes it).
     pub max_gap: f64,
     /// Track stitching: a track that starts at most this many seconds after another ended,
     /// within [`Self::join_distance`] of where it ended, is taken as the same person (a tracker
@@ -83,7 +83,7 @@ impl Default for FoundParams {
             alpha0: 0.5,
             beta0: 1.0,
             lead: 1.0,
-            max_gap: 5.0,
+            max_gap: 60.0,
             join_gap: 3.0,
             join_distance: 1.5,
             flicker: 1.0,

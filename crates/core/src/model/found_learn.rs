@@ -194,7 +194,6 @@ pub fn learn_found_static(
         }
     };
     let (k0, k1) = step_span(start, end, learn)?;
-    let zones = zone_points(&g, sight, found.detection_radius);
     // A fixed sensor watches its whole map: every mask cell, over the whole span (zone points
     // on occupied cells hold nobody, and points off the grid are outside the world).
     let watches: Watches = (0..g.len())
@@ -415,6 +414,9 @@ fn count(
     // Waiting. F(u) = 1 when some person has been visible from the cell's centre throughout
     // [u − τ, u]: a run [s, e] of at least τ makes F = 1 on [s + τ, e].
     let mut on: Vec<Vec<(f64, f64, bool)>> = vec![Vec::new(); g.len()];
+    // When each person first came into view of each cell (for the spread over time).
+    let mut visits: Vec<Vec<f64>> = vec![Vec::new(); g.len()];
+    let stitched = f.join_gap > 0.0;
     let w = g.width();
     for tr in &tracks {
         // Open runs: cell -> (start sample, last visible sample).
@@ -422,16 +424,19 @@ fn count(
         let mut seen: Vec<usize> = Vec::new();
         // A person arrives at a cell once per visit: only the first run of a (stitched) track
         // at a cell can be an arrival (position noise makes someone sitting at the edge of the
-        // disc drop out of it and come back), and only when the track began outside the disc
-        // (one that begins inside it is a person the tracker (re)acquired, not an arrival).
-        // Every run counts as presence.
+        // disc drop out of it and come back). With stitching on (the logs come from a tracker
+        // that loses people), only a track that began outside the disc arrives: one that
+        // begins inside it is a person the tracker (re)acquired. With stitching off (the tracks
+        // are the people, as in a replay) a track may begin anywhere. Every run counts as
+        // presence.
         let first = tr.points.iter().flatten().next().copied();
         let mut arrived: Vec<usize> = Vec::new();
+        let mut visited: Vec<usize> = Vec::new();
         let mut close = |c: usize, (a, b): (i64, i64)| {
             let (start, last) = (a as f64 * dt, b as f64 * dt);
             if last - start + eps >= tau {
                 let entered = !arrived.contains(&c)
-                    && first.is_none_or(|p| p.distance_sq(g.index_centre(c)) > r2);
+                    && (!stitched || first.is_none_or(|p| p.distance_sq(g.index_centre(c)) > r2));
                 arrived.push(c);
                 on[c].push((start + tau, last, entered));
             }
@@ -458,6 +463,10 @@ fn count(
                 close(c, run);
             }
             for &c in &seen {
+                if !visited.contains(&c) {
+                    visited.push(c);
+                    visits[c].push(m as f64 * dt);
+                }
                 open.entry(c).and_modify(|run| run.1 = m).or_insert((m, m));
             }
         }
@@ -470,10 +479,11 @@ fn count(
     // Per watch [w0, w1]: the eligible times U = [w0 + lead + τ, w1] (F there depends only on
     // what was watched); exposure |U|, present-seconds |U ∩ {F = 1}|, arrivals = the times F
     // turns on inside U.
-    // Per watch (cell, bin, arrivals, seconds nobody findable was there), for `dispersion`.
+    // Per piece of a watch (cell, bin, people who came into view, seconds), for `dispersion`.
     let mut per_watch: Vec<(usize, usize, f64, f64)> = Vec::new();
     for (c, spans) in on.iter_mut().enumerate() {
         spans.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.2.cmp(&a.2)));
+        visits[c].sort_by(f64::total_cmp);
         let mut merged: Vec<(f64, f64, bool)> = Vec::new();
         for &(a, b, entered) in spans.iter() {
             match merged.last_mut() {
@@ -489,9 +499,6 @@ fn count(
             // Pieces of at most `SPREAD_WINDOW` seconds, for the spread over time.
             let pieces = ((hi - lo) / SPREAD_WINDOW).ceil().max(1.0) as usize;
             let piece = (hi - lo) / pieces as f64;
-            let mut n_w = vec![0.0; pieces];
-            let mut present_w = vec![0.0; pieces];
-            let which = |t: f64| (((t - lo) / piece).floor().max(0.0) as usize).min(pieces - 1);
             for &(a, b, entered) in &merged {
                 if b < lo || a > hi {
                     continue;
@@ -499,27 +506,22 @@ fn count(
                 add_span(a.max(lo), b.min(hi), ds, |k, secs| {
                     layer.at_mut(c, bin_of_step(k)).wait_present += secs;
                 });
-                // Present seconds per piece.
-                let (x0, x1) = (a.max(lo), b.min(hi));
-                for (q, pres) in present_w.iter_mut().enumerate() {
-                    let (p0, p1) = (lo + q as f64 * piece, lo + (q + 1) as f64 * piece);
-                    *pres += (x1.min(p1) - x0.max(p0)).max(0.0);
-                }
                 if entered && a > lo && a <= hi {
                     layer.at_mut(c, bin_of_step(step_of(a))).wait_n += 1.0;
-                    n_w[which(a)] += 1.0;
                 }
             }
             if hi > lo {
+                let v = &visits[c];
                 for q in 0..pieces {
-                    let start = lo + q as f64 * piece;
-                    let off = (piece - present_w[q]).max(0.0);
-                    per_watch.push((c, bin_of_step(step_of(start)), n_w[q], off));
+                    let (start, end) = (lo + q as f64 * piece, lo + (q + 1) as f64 * piece);
+                    let n = (v.partition_point(|&t| t < end) - v.partition_point(|&t| t < start))
+                        as f64;
+                    per_watch.push((c, bin_of_step(step_of(start)), n, piece));
                 }
             }
         }
     }
-    let dispersion = dispersion(&layer, &per_watch, bins.count());
+    let dispersion = dispersion(&per_watch, bins.count());
     // Searching.
     let h = f.half_crossing(g.resolution());
     let big_h = h + tau + f.lead;
@@ -561,16 +563,7 @@ fn count(
             if !ok {
                 continue;
             }
-            // Usable passes in pieces of at most `SPREAD_WINDOW` seconds (for the spread).
-            let chunk = ((SPREAD_WINDOW / ds).floor() as i64).max(1);
-            let list: Vec<(i64, i64)> = acc
-                .unwrap_or_default()
-                .into_iter()
-                .flat_map(|(a, b)| {
-                    (0..=(b - a) / chunk)
-                        .map(move |q| (a + q * chunk, (a + (q + 1) * chunk - 1).min(b)))
-                })
-                .collect();
+            let list = acc.unwrap_or_default();
             for &(a, b) in &list {
                 for k in a..=b {
                     layer.at_mut(c, bin_of_step(k)).search_exposure[d] += 2.0 * h;
@@ -579,7 +572,6 @@ fn count(
             usable[c * HEADINGS + d] = list;
         }
     }
-    let mut pass_counts: Vec<Vec<f64>> = usable.iter().map(|l| vec![0.0; l.len()]).collect();
     let reach = r + f.speed * h;
     let mut cands: Vec<usize> = Vec::new();
     for tr in &tracks {
@@ -634,9 +626,6 @@ fn count(
                         if u - since + eps >= tau {
                             if u >= uc - h - eps {
                                 layer.at_mut(c, bin_of_step(k)).search_n[d] += 1.0;
-                                let list = &usable[c * HEADINGS + d];
-                                pass_counts[c * HEADINGS + d]
-                                    [list.partition_point(|iv| iv.1 < k)] += 1.0;
                                 stats.search_finds += 1.0;
                             }
                             break;
@@ -653,22 +642,7 @@ fn count(
             stats.wait_exposure += x.wait_exposure;
         }
     }
-    // The same spread for searching, between the runs of consecutive usable passes.
-    let mut search_watches: Vec<(usize, usize, usize, f64, f64)> = Vec::new();
-    for (idx, list) in usable.iter().enumerate() {
-        for (i, &(a, b)) in list.iter().enumerate() {
-            let e = (b - a + 1) as f64 * 2.0 * h;
-            search_watches.push((
-                idx / HEADINGS,
-                idx % HEADINGS,
-                bin_of_step(a),
-                pass_counts[idx][i],
-                e,
-            ));
-        }
-    }
-    let search_sums = search_spread(&layer, &search_watches, bins.count());
-    let (dispersion, search_dispersion) = spreads(&dispersion, &search_sums);
+    let search_dispersion = dispersion.clone();
     layer
         .finish(dispersion, search_dispersion)
         .map_err(LearnError::Param)?;
@@ -678,27 +652,34 @@ fn count(
     Ok((layer, stats))
 }
 
-/// The squared coefficient of variation of the arrival rates over time, per bin, from the
-/// pieces of watches `(cell, bin, arrivals, seconds nobody findable was there)` of the
-/// observed cells: when the rate during a piece is the cell's rate times a factor of mean 1
-/// and variance d, the counts vary between pieces by d·m² beyond Poisson (see
-/// [`spread_term`]; 0 when the data show no extra spread).
-fn dispersion(
-    layer: &FoundLayer,
-    watches: &[(usize, usize, f64, f64)],
-    bins: usize,
-) -> Vec<(f64, f64)> {
-    let min = layer.params().min_exposure;
-    let mut acc = vec![(0.0, 0.0); bins];
-    for &(c, b, n, o) in watches {
-        let x = layer.at(c, b);
-        if x.wait_exposure < min {
-            continue;
-        }
-        let off = (x.wait_exposure - x.wait_present).max(0.0);
-        spread_term(&mut acc[b], n, o, x.wait_n, off);
+/// The squared coefficient of variation d of the people rates over time, per bin: how much
+/// busier some times are than others (lunch, lectures). From the pieces of at most
+/// [`SPREAD_WINDOW`] seconds of every watch, `(cell, bin, people who came into view, seconds)`:
+/// people come one by one (unlike track pieces or search finds, which one person makes many
+/// of), so when the rate during a piece is the cell's rate times a time factor of mean 1 and
+/// variance d, the counts vary between pieces by d·m² beyond Poisson (see [`spread_term`]; 0
+/// when the data show no extra spread). Waits and searches share the factor.
+fn dispersion(watches: &[(usize, usize, f64, f64)], bins: usize) -> Vec<f64> {
+    let mut totals: HashMap<(usize, usize), (f64, f64)> = HashMap::new();
+    for &(c, b, n, e) in watches {
+        let t = totals.entry((c, b)).or_insert((0.0, 0.0));
+        t.0 += n;
+        t.1 += e;
     }
-    acc
+    let mut acc = vec![(0.0, 0.0); bins];
+    for &(c, b, n, e) in watches {
+        let (tn, te) = totals[&(c, b)];
+        spread_term(&mut acc[b], n, e, tn, te);
+    }
+    acc.iter()
+        .map(|&(a, d)| {
+            if d > 0.0 {
+                (a / d).clamp(0.0, 100.0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// Adds one watch (n events in e seconds, of a cell with `total_n` in `total_e`) to the
@@ -714,50 +695,6 @@ fn spread_term(acc: &mut (f64, f64), n: f64, e: f64, total_n: f64, total_e: f64)
     let m = (total_n - n) * e / rest;
     acc.0 += (n - m).powi(2) - m - m * e / rest;
     acc.1 += m * m;
-}
-
-/// [`dispersion`] for searching: watches `(cell, heading, bin, finds, seconds)`.
-fn search_spread(
-    layer: &FoundLayer,
-    watches: &[(usize, usize, usize, f64, f64)],
-    bins: usize,
-) -> Vec<(f64, f64)> {
-    let min = layer.params().min_exposure;
-    let mut acc = vec![(0.0, 0.0); bins];
-    for &(c, d, b, n, e) in watches {
-        let x = layer.at(c, b);
-        if x.search_exposure[d] < min {
-            continue;
-        }
-        spread_term(&mut acc[b], n, e, x.search_n[d], x.search_exposure[d]);
-    }
-    acc
-}
-
-/// The spreads of waiting and searching per bin from their method-of-moments sums. Arrivals
-/// are rare, so the wait estimate is often uninformative: when its information (Σ m²) is less
-/// than a tenth of the search estimate's, the pooled estimate of both is used for waiting
-/// (the time factor is mostly the building's: lunch, lectures).
-fn spreads(wait: &[(f64, f64)], search: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
-    let est = |(a, d): (f64, f64)| {
-        if d > 0.0 {
-            (a / d).clamp(0.0, 100.0)
-        } else {
-            0.0
-        }
-    };
-    let w = wait
-        .iter()
-        .zip(search)
-        .map(|(&w, &s)| {
-            if w.1 >= 0.1 * s.1 {
-                est(w)
-            } else {
-                est((w.0 + s.0, w.1 + s.1))
-            }
-        })
-        .collect();
-    (w, search.iter().map(|&s| est(s)).collect())
 }
 
 /// The unit vector of heading `d` in the world frame of grid `g` (headings are in the grid's
