@@ -355,7 +355,7 @@ fn occurrence_rates_reproduce_the_plans_made_before_the_found_layer() {
                     "--out",
                     out.to_str().unwrap(),
                 ]);
-                assert!(r.ok, "{s} at {at}: {}", r.stderr);
+                assert_eq!(r.code, Some(0), "{s} at {at}: {}", r.stderr);
                 let plan: serde_json::Value =
                     serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap())
                         .unwrap();
@@ -369,4 +369,82 @@ fn occurrence_rates_reproduce_the_plans_made_before_the_found_layer() {
         }
     }
     assert_eq!(compared, 28);
+}
+
+/// The found-person layer's bad inputs: `--rates found` with a model without the layer, an
+/// unknown `--rates`, and `learn` with τ ≤ 0, r ≤ 0 or a negative exposure threshold: one
+/// `error:` line naming the file or flag, nothing written.
+#[test]
+fn found_layer_bad_inputs_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model) = small_world(dir.path());
+    let (m, mo) = (map.to_str().unwrap(), model.to_str().unwrap());
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let r = run(&plan_args(m, mo, o, &["--at", "3,5", "--rates", "found"]));
+    assert_clean_failure(&r, &[mo, "no found-person layer", "--rates occurrence"]);
+    let r = run(&plan_args(
+        m,
+        mo,
+        o,
+        &["--at", "3,5", "--rates", "sometimes"],
+    ));
+    assert_clean_failure(&r, &["--rates", "sometimes", "auto, found or occurrence"]);
+    assert!(!out.exists());
+    // learn: a short track log over the floor.
+    let tracks = dir.path().join("tracks.csv");
+    let mut text = String::from("t,track_id,x,y\n");
+    for k in 0..50 {
+        text.push_str(&format!(
+            "{},1,{},5\n",
+            f64::from(k) * 0.2,
+            12.0 + 0.02 * f64::from(k)
+        ));
+    }
+    std::fs::write(&tracks, text).unwrap();
+    let learned = dir.path().join("learned.json");
+    for (flag, value, pieces) in [
+        (
+            "--confirm-time",
+            "0",
+            vec!["--confirm-time", "confirm_time", "positive"],
+        ),
+        ("--confirm-time", "nan", vec!["--confirm-time"]),
+        (
+            "--detection-radius",
+            "-2",
+            vec!["--detection-radius", "positive"],
+        ),
+        ("--min-exposure", "-1", vec!["--min-exposure", ">= 0"]),
+    ] {
+        let r = run(&[
+            "learn",
+            "--map",
+            m,
+            "--tracks",
+            tracks.to_str().unwrap(),
+            "--static",
+            flag,
+            value,
+            "--out",
+            learned.to_str().unwrap(),
+        ]);
+        assert_clean_failure(&r, &pieces);
+        assert!(!learned.exists(), "{flag} {value}");
+    }
+    // The same log learns, with the layer, and plans on it by default.
+    let r = run(&[
+        "learn",
+        "--map",
+        m,
+        "--tracks",
+        tracks.to_str().unwrap(),
+        "--static",
+        "--out",
+        learned.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stdout.contains("found:"), "{}", r.stdout);
+    let text = std::fs::read_to_string(&learned).unwrap();
+    assert!(text.contains("\"found\": {"));
 }

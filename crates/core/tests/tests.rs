@@ -3,5 +3,6 @@
 mod calibration;
 mod evaluate;
 mod execution;
+mod found;
 mod planner;
 mod planning;

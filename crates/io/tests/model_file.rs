@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use person_search_core::grid::GridGeometry;
-use person_search_core::model::{LearnParams, ModelParams, PeopleModel};
+use person_search_core::model::{FoundLayer, FoundParams, LearnParams, ModelParams, PeopleModel};
 use person_search_io::model_file::{
     ModelFileError, ModelMeta, model_json, parse_model, read_model, write_model,
 };
@@ -84,13 +84,106 @@ fn the_text_is_the_documented_format() {
     let mut m = PeopleModel::new(g, &params).unwrap();
     m.observe(1, 1, 99.0, 3.0);
     let text = model_json(&m, &ModelMeta::default());
-    let want = "{\n  \"schema\": \"person-search/model/1\",\n  \"source\": \"\",\n  \"grid\": \
+    let want = "{\n  \"schema\": \"person-search/model/2\",\n  \"source\": \"\",\n  \"grid\": \
                 {\"width\": 2, \"height\": 1, \"cell_size\": 1, \"origin\": [0,0,0]},\n  \
                 \"time\": {\"bins\": 2, \"bin_length\": 43200, \"period\": 86400},\n  \
                 \"prior\": {\"alpha\": 1, \"beta\": 1},\n  \"max_variance\": \
                 0.0002777777777777778,\n  \"learning\": null,\n  \"alpha\": [\n    [1,1],\n    \
                 [1,4]\n  ],\n  \"beta\": [\n    [1,1],\n    [1,100]\n  ]\n}\n";
     assert_eq!(text, want);
+    // The same file as version 1 wrote it still loads, to the same model.
+    let v1 = want.replace("person-search/model/2", "person-search/model/1");
+    let (back, _) = parse_model(Path::new("v1.json"), &v1).unwrap();
+    assert_eq!(back, m);
+    assert!(back.found().is_none());
+}
+
+/// A model with a found-person layer of awkward counts.
+fn found_model() -> PeopleModel {
+    let mut m = awkward_model();
+    let g = *m.geometry();
+    let mut layer = FoundLayer::new(FoundParams::default(), g.len(), 4).unwrap();
+    for bin in 0..4 {
+        for cell in 0..g.len() {
+            let k = (bin * 31 + cell * 7) as f64;
+            let c = layer.at_mut(cell, bin);
+            c.wait_exposure = 10.0 * k + 0.125;
+            c.wait_present = 0.3 * k;
+            c.wait_n = (k / 9.0).floor();
+            for d in 0..8 {
+                c.search_n[d] = ((k + d as f64) / 5.0).floor();
+                c.search_exposure[d] = 2.0 * (k + d as f64) + 1.0 / 3.0;
+            }
+        }
+    }
+    layer
+        .finish(
+            vec![0.0, 0.5, 1.25, 1.0 / 3.0],
+            vec![0.0, 0.5, 1.25, 1.0 / 3.0],
+        )
+        .unwrap();
+    m.set_found(layer).unwrap();
+    m
+}
+
+#[test]
+fn the_found_layer_round_trips_and_is_checked() {
+    let m = found_model();
+    let text = model_json(&m, &meta());
+    assert!(text.contains("\"schema\": \"person-search/model/2\""));
+    let (back, _) = parse_model(Path::new("f.json"), &text).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(model_json(&back, &meta()), text, "byte-identical rewrite");
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = value.clone();
+        f(&mut v);
+        serde_json::to_string(&v).unwrap()
+    };
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (
+            edit(&|v| v["found"]["wait_n"][2][3] = (-1.0).into()),
+            vec!["f.json", "found.wait_n[2][3]", ">= 0"],
+        ),
+        (
+            edit(&|v| v["found"]["search_exposure"][1][7][4] = "x".into()),
+            vec!["f.json", "field `found`", "invalid type"],
+        ),
+        (
+            edit(&|v| v["found"]["wait_present"][0][5] = 1e9.into()),
+            vec![
+                "f.json",
+                "found.wait_present",
+                "at most found.wait_exposure",
+            ],
+        ),
+        (
+            edit(&|v| v["found"]["params"]["confirm_time"] = 0.into()),
+            vec!["f.json", "found.params.confirm_time", "positive"],
+        ),
+        (
+            edit(&|v| v["found"]["wait_dispersion"] = serde_json::json!([0, 0])),
+            vec!["f.json", "found.wait_dispersion", "expected 4"],
+        ),
+        (
+            edit(&|v| v["found"]["search_n"][0] = serde_json::json!([[0]])),
+            vec!["f.json", "found.search_n[0]", "heading arrays"],
+        ),
+        (
+            edit(&|v| {
+                v["schema"] = "person-search/model/1".into();
+            }),
+            vec!["f.json", "found", "not part of person-search/model/1"],
+        ),
+    ];
+    for (k, (text, pieces)) in cases.iter().enumerate() {
+        let msg = parse_model(Path::new("f.json"), text)
+            .unwrap_err()
+            .to_string();
+        for p in pieces {
+            assert!(msg.contains(p), "case {k}: {msg:?} lacks {p:?}");
+        }
+    }
 }
 
 #[test]

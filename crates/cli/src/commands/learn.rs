@@ -82,15 +82,15 @@ pub struct LearnArgs {
     pub prior_beta: Option<f64>,
     /// Confirmation time τ of the found-person layer, seconds: how long a person must stay
     /// within r and in view to count as found (default: 3, or `[found]` `confirm_time`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub confirm_time: Option<f64>,
     /// Detection radius r of the found-person layer, metres (default: 2, or `[found]`
     /// `detection_radius`; plan with the same r).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub detection_radius: Option<f64>,
     /// Seconds of watching after which a cell counts as observed in the found-person layer
     /// (default: 60, or `[found]` `min_exposure`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub min_exposure: Option<f64>,
     /// Learn only the paper's occurrence layer (no found-person layer).
     #[arg(long)]

@@ -1,0 +1,255 @@
+//! The found-person layer: learning recovers known stayers and passers, the occurrence layer is
+//! untouched by it, and the actions built on it respect the confirmation time.
+
+use person_search_core::actions::{ActionParams, WaitAction};
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::model::found::{FoundCounts, FoundLayer};
+use person_search_core::model::{
+    FoundParams, LearnParams, ModelParams, PeopleModel, TrackPoint, free_cells, learn_found_static,
+    learn_static,
+};
+use person_search_core::sight::{Sight, Sightlines};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A 30 m × 12 m hall, all free inside an outer wall.
+fn hall() -> OccupancyGrid {
+    let g = GridGeometry::new(300, 120, 0.1, [0.0; 3]).unwrap();
+    OccupancyGrid::from_fn(g, |c| {
+        if c.x < 0.2 || c.x > 29.8 || c.y < 0.2 || c.y > 11.8 {
+            Occupancy::Occupied
+        } else {
+            Occupancy::Free
+        }
+    })
+}
+
+/// The known world: stayers arrive at (5.5, 6.5) as a Poisson process of `STAY_RATE` and stay
+/// `STAY` seconds at a point within 0.5 m of it; walkers cross the hall along y = 6.5 at
+/// 2 m/s (a 4 m disc in 2 s: never findable at τ = 3 s), from x = 12 to x = 28, at
+/// `WALK_RATE`. Tracks at 5 Hz, over `SPAN` seconds.
+const STAY_RATE: f64 = 1.0 / 120.0;
+const STAY: f64 = 40.0;
+const WALK_RATE: f64 = 1.0 / 15.0;
+const SPAN: f64 = 18_000.0;
+
+fn tracks(seed: u64) -> Vec<TrackPoint> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    let mut id = 0;
+    let exp = |rng: &mut ChaCha8Rng, rate: f64| -(1.0 - rng.random::<f64>()).ln() / rate;
+    let mut t = exp(&mut rng, STAY_RATE);
+    while t < SPAN - STAY {
+        id += 1;
+        let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        let mut s = (t * 5.0).ceil() / 5.0;
+        while s <= t + STAY {
+            out.push(TrackPoint {
+                t: s,
+                track: id,
+                x: 5.5 + dx,
+                y: 6.5 + dy,
+            });
+            s += 0.2;
+        }
+        t += exp(&mut rng, STAY_RATE);
+    }
+    let mut t = exp(&mut rng, WALK_RATE);
+    while t < SPAN - 10.0 {
+        id += 1;
+        let mut s = (t * 5.0).ceil() / 5.0;
+        while s <= t + 8.0 {
+            out.push(TrackPoint {
+                t: s,
+                track: id,
+                x: 12.0 + 2.0 * (s - t),
+                y: 6.5,
+            });
+            s += 0.2;
+        }
+        t += exp(&mut rng, WALK_RATE);
+    }
+    out.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
+    out
+}
+
+fn learned() -> (PeopleModel, PeopleModel) {
+    let grid = hall();
+    let params = ModelParams {
+        bin_length: 86_400.0,
+        ..ModelParams::default()
+    };
+    let tr = tracks(7);
+    let mut plain = PeopleModel::over_map(&grid, &params).unwrap();
+    let free = free_cells(&grid, plain.geometry());
+    let learn = LearnParams::default();
+    learn_static(&mut plain, &free, &tr, Some((0.0, SPAN)), &learn).unwrap();
+    let mut with = plain.clone();
+    let found = FoundParams {
+        join_gap: 0.0,
+        ..FoundParams::default()
+    };
+    let sight = Sightlines::new(&grid, Sight::Walls);
+    learn_found_static(
+        &mut with,
+        &sight,
+        &free,
+        &tr,
+        Some((0.0, SPAN)),
+        &learn,
+        &found,
+    )
+    .unwrap();
+    (plain, with)
+}
+
+#[test]
+fn learning_recovers_known_stayers_and_passers_and_leaves_the_occurrence_layer_alone() {
+    let (plain, with) = learned();
+    // The occurrence layer is the same, bit for bit.
+    assert_eq!(plain.alpha_values().len(), with.alpha_values().len());
+    for (a, b) in plain
+        .alpha_values()
+        .iter()
+        .zip(with.alpha_values())
+        .chain(plain.beta_values().iter().zip(with.beta_values()))
+    {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    let layer = with.found().expect("learned");
+    let g = *with.geometry();
+    let tau = layer.params().confirm_time;
+    // The stayers' cell: arrivals while nobody is there come at STAY_RATE (Poisson arrivals
+    // are independent of who is there), within 3σ of the count.
+    let stay = g.index_of(Point::new(5.5, 6.5)).unwrap();
+    let c = layer.at(stay, 0);
+    let off = c.wait_exposure - c.wait_present;
+    let expected = STAY_RATE * off;
+    assert!(
+        (c.wait_n - expected).abs() <= 3.0 * expected.sqrt(),
+        "arrivals {} vs {expected:.1} expected in {off:.0} s",
+        c.wait_n
+    );
+    // Someone findable is there (stayed at least τ so far) with probability
+    // 1 − exp(−λ (D − τ)) (M/G/∞); the watch is one long sample, so allow 3σ of the number of
+    // stays.
+    let p0 = c.wait_present / c.wait_exposure;
+    let want = 1.0 - (-STAY_RATE * (STAY - tau)).exp();
+    let stays = STAY_RATE * SPAN;
+    let sd = (want * (1.0 - want) / (stays / 2.0)).sqrt();
+    assert!(
+        (p0 - want).abs() <= 3.0 * sd,
+        "p0 {p0:.3} vs {want:.3} ± {sd:.3}"
+    );
+    // The walkers' line: many people pass, nobody is ever findable by a waiting robot.
+    for x in [16.5, 20.5, 24.5] {
+        let k = g.index_of(Point::new(x, 6.5)).unwrap();
+        let w = layer.at(k, 0);
+        assert_eq!(w.wait_n, 0.0, "walkers at x = {x} are never findable");
+        assert_eq!(w.wait_present, 0.0);
+        assert!(w.wait_exposure > 0.9 * SPAN);
+        // … and the occurrence layer counts them as busy.
+        assert!(plain.rate(k, 0) > 0.01, "{}", plain.rate(k, 0));
+    }
+    // A robot driving through the stayers' cell finds them; one driving along the walkers
+    // (same direction, 0.5 m/s against 2 m/s) does not.
+    let f = with.found_field(0).unwrap();
+    let east = f.search_at(Point::new(5.5, 6.5), 0.0).unwrap();
+    assert!(east.rate() > 0.05, "{}", east.rate());
+    let walk = f.search_at(Point::new(20.5, 6.5), 0.0).unwrap();
+    assert!(walk.rate() < 0.005, "{}", walk.rate());
+    // Waiting: the planner's score ranks the stayers' cell first.
+    let best = (0..g.len())
+        .max_by(|&a, &b| f.scores().rate(a).total_cmp(&f.scores().rate(b)))
+        .unwrap();
+    assert!(g.index_centre(best).distance(Point::new(5.5, 6.5)) <= 2.0);
+}
+
+#[test]
+fn found_learning_is_deterministic() {
+    let (_, a) = learned();
+    let (_, b) = learned();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn no_wait_timeout_is_below_the_confirmation_time() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let p = ActionParams::default();
+    let g = GridGeometry::new(1, 1, 1.0, [0.0; 3]).unwrap();
+    for case in 0..400 {
+        let fp = FoundParams {
+            confirm_time: 0.5 + 5.0 * rng.random::<f64>(),
+            ..FoundParams::default()
+        };
+        let exposure = 60.0 + 1e4 * rng.random::<f64>();
+        let counts = FoundCounts {
+            wait_n: (rng.random::<f64>() * 2000.0).floor(),
+            wait_present: exposure * rng.random::<f64>().powi(3),
+            wait_exposure: exposure,
+            ..FoundCounts::default()
+        };
+        let disp = if case % 2 == 0 {
+            0.0
+        } else {
+            3.0 * rng.random::<f64>()
+        };
+        let layer =
+            FoundLayer::from_counts(fp, 1, 1, vec![counts], vec![disp], vec![disp]).unwrap();
+        let mut m = PeopleModel::new(g, &ModelParams::default()).unwrap();
+        let mut m1 = PeopleModel::new(
+            g,
+            &ModelParams {
+                bin_length: 86_400.0,
+                ..ModelParams::default()
+            },
+        )
+        .unwrap();
+        assert!(m.set_found(layer.clone()).is_err(), "24 bins vs 1");
+        m1.set_found(layer).unwrap();
+        let field = m1.found_field(0).unwrap();
+        let w = WaitAction::found(0, Point::new(0.5, 0.5), &field, &p, 0.0);
+        let tau = fp.confirm_time;
+        assert!(
+            w.timeout >= tau + p.wait_margin - 1e-9,
+            "case {case}: T' = {} < τ + margin = {}",
+            w.timeout,
+            tau + p.wait_margin
+        );
+        let law = w.law(&p);
+        let total: f64 = law.p_success() + law.failure.iter().sum::<f64>();
+        assert!((total - 1.0).abs() < 1e-9, "case {case}: mass {total}");
+        // Nobody is found before τ (steps ending before it carry no success).
+        for (d, &s) in law.success.iter().enumerate() {
+            if (d as f64) * p.dt < tau - 1e-9 {
+                assert_eq!(s, 0.0, "case {case}: success at step {d} before τ = {tau}");
+            }
+        }
+        // The tuple agrees with the law.
+        let t = w.tuple(&p);
+        assert!((t.p_success - law.p_success().min(1.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn an_unobserved_place_expects_nobody() {
+    let g = GridGeometry::new(2, 1, 1.0, [0.0; 3]).unwrap();
+    let mut m = PeopleModel::new(
+        g,
+        &ModelParams {
+            bin_length: 86_400.0,
+            ..ModelParams::default()
+        },
+    )
+    .unwrap();
+    let mut layer = FoundLayer::new(FoundParams::default(), 2, 1).unwrap();
+    layer.at_mut(1, 0).wait_exposure = 30.0; // below the 60 s threshold
+    layer.at_mut(1, 0).wait_n = 5.0;
+    m.set_found(layer).unwrap();
+    let f = m.found_field(0).unwrap();
+    assert!(f.wait_at(Point::new(1.5, 0.5)).is_none());
+    let p = ActionParams::default();
+    let w = WaitAction::found(0, Point::new(1.5, 0.5), &f, &p, 0.0);
+    assert_eq!((w.mu_w, w.timeout), (0.0, p.t_max));
+    assert_eq!(w.tuple(&p).p_success, 0.0);
+}
