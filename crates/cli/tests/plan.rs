@@ -1,6 +1,7 @@
 //! `person-search plan` end to end: the three files, their consistency, determinism, and every
 //! bad input.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use person_search_core::grid::GridGeometry;
@@ -395,11 +396,12 @@ fn found_layer_bad_inputs_fail_cleanly() {
     let tracks = dir.path().join("tracks.csv");
     let mut text = String::from("t,track_id,x,y\n");
     for k in 0..50 {
-        text.push_str(&format!(
-            "{},1,{},5\n",
+        let _ = writeln!(
+            text,
+            "{},1,{},5",
             f64::from(k) * 0.2,
             12.0 + 0.02 * f64::from(k)
-        ));
+        );
     }
     std::fs::write(&tracks, text).unwrap();
     let learned = dir.path().join("learned.json");

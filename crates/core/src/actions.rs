@@ -446,16 +446,16 @@ impl SearchAction {
             }
             let rate = field.search_at(points[k], yaw).map_or(0.0, |sf| {
                 let key = field.key(points[k], yaw).unwrap_or((0, 0));
-                let t = match spent.iter_mut().find(|(k2, _)| *k2 == key) {
-                    Some((_, t)) => t,
-                    None => {
+                let i = spent
+                    .iter()
+                    .position(|(k2, _)| *k2 == key)
+                    .unwrap_or_else(|| {
                         spent.push((key, 0.0));
-                        &mut spent.last_mut().expect("just pushed").1
-                    }
-                };
-                let r = sf.alpha / dt * ((sf.beta + *t + dt) / (sf.beta + *t)).ln();
-                *t += dt;
-                r
+                        spent.len() - 1
+                    });
+                let t = spent[i].1;
+                spent[i].1 += dt;
+                sf.alpha / dt * ((sf.beta + t + dt) / (sf.beta + t)).ln()
             });
             rates.push(rate.max(0.0));
         }

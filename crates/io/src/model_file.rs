@@ -262,6 +262,17 @@ pub fn model_json(model: &PeopleModel, meta: &ModelMeta) -> String {
     s
 }
 
+/// Reads one per-cell count of the found layer.
+type ScalarGet = fn(&FoundCounts) -> f64;
+/// Reads one per-cell, per-heading count.
+type HeadedGet = fn(&FoundCounts, usize) -> f64;
+/// Writes one per-cell count.
+type ScalarSlot = fn(&mut FoundCounts) -> &mut f64;
+/// Per bin, per heading, per cell.
+type HeadedArrays = Vec<Vec<Vec<f64>>>;
+/// Writes one per-cell, per-heading count.
+type HeadedSlot = fn(&mut FoundCounts, usize) -> &mut f64;
+
 /// Appends the `found` object of a model file.
 fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
     let p = layer.params();
@@ -287,7 +298,7 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
     s.push('}');
     let counts = layer.counts();
     let per_bin: Vec<&[FoundCounts]> = counts.chunks_exact(cells.max(1)).collect();
-    let scalar: [(&str, fn(&FoundCounts) -> f64); 3] = [
+    let scalar: [(&str, ScalarGet); 3] = [
         ("wait_n", |c| c.wait_n),
         ("wait_present", |c| c.wait_present),
         ("wait_exposure", |c| c.wait_exposure),
@@ -301,7 +312,7 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
         }
         s.push_str("\n    ]");
     }
-    let headed: [(&str, fn(&FoundCounts, usize) -> f64); 2] = [
+    let headed: [(&str, HeadedGet); 2] = [
         ("search_n", |c, d| c.search_n[d]),
         ("search_exposure", |c, d| c.search_exposure[d]),
     ];
@@ -359,7 +370,7 @@ fn parse_found(
             ))
         }
     };
-    let scalar: [(&str, &Vec<Vec<f64>>, fn(&mut FoundCounts) -> &mut f64); 3] = [
+    let scalar: [(&str, &Vec<Vec<f64>>, ScalarSlot); 3] = [
         ("wait_n", &f.wait_n, |c| &mut c.wait_n),
         ("wait_present", &f.wait_present, |c| &mut c.wait_present),
         ("wait_exposure", &f.wait_exposure, |c| &mut c.wait_exposure),
@@ -379,11 +390,7 @@ fn parse_found(
             }
         }
     }
-    let headed: [(
-        &str,
-        &Vec<Vec<Vec<f64>>>,
-        fn(&mut FoundCounts, usize) -> &mut f64,
-    ); 2] = [
+    let headed: [(&str, &HeadedArrays, HeadedSlot); 2] = [
         ("search_n", &f.search_n, |c, d| &mut c.search_n[d]),
         ("search_exposure", &f.search_exposure, |c, d| {
             &mut c.search_exposure[d]

@@ -174,14 +174,13 @@ pub fn learn_found_static(
     found.validate().map_err(LearnError::Param)?;
     check_len(model, mask)?;
     let g = *model.geometry();
-    let (start, end) = match span {
-        Some((s, e)) => {
-            if !(s.is_finite() && e.is_finite() && s <= e) {
-                return Err(LearnError::BadSpan { start: s, end: e });
-            }
-            (s, e)
+    let (start, end) = if let Some((s, e)) = span {
+        if !(s.is_finite() && e.is_finite() && s <= e) {
+            return Err(LearnError::BadSpan { start: s, end: e });
         }
-        None => {
+        (s, e)
+    } else {
+        {
             if tracks.is_empty() {
                 return Err(LearnError::NoSpan);
             }
@@ -374,16 +373,13 @@ fn stitch<'a>(mut raw: Vec<Vec<&'a TrackPoint>>, found: &FoundParams) -> Vec<Vec
             .max_by(|a, b| a.1.0.total_cmp(&b.1.0).then(b.1.1.cmp(&a.1.1)))
             .map(|(i, _)| i);
         let end = tr[tr.len() - 1].t;
-        match best {
-            Some(i) => {
-                let c = open[i].1;
-                chains[c].extend(tr);
-                open[i].0 = end;
-            }
-            None => {
-                chains.push(tr);
-                open.push((end, chains.len() - 1));
-            }
+        if let Some(i) = best {
+            let c = open[i].1;
+            chains[c].extend(tr);
+            open[i].0 = end;
+        } else {
+            chains.push(tr);
+            open.push((end, chains.len() - 1));
         }
     }
     chains
@@ -707,7 +703,7 @@ fn grid_heading(g: &GridGeometry, d: usize) -> (f64, f64) {
 
 /// Calls `add(step, seconds)` for the part of `[lo, hi]` in every step of length `ds`.
 fn add_span(lo: f64, hi: f64, ds: f64, mut add: impl FnMut(i64, f64)) {
-    if !(hi > lo) {
+    if hi <= lo || hi.is_nan() || lo.is_nan() {
         return;
     }
     let mut k = (lo / ds).floor() as i64;
