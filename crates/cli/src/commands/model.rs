@@ -241,6 +241,31 @@ struct Query {
     observed_seconds: f64,
     observed: bool,
     admissible_rate: f64,
+    /// The found-person layer at this cell and bin, when the model has it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    found: Option<FoundQuery>,
+}
+
+/// `model query`'s found-layer fields (`docs/found-model.md`).
+#[derive(Serialize)]
+struct FoundQuery {
+    /// Seconds the whole detection zone was watched.
+    wait_exposure: f64,
+    /// Whether that reaches `min_exposure`.
+    observed: bool,
+    /// Chance that someone findable is there on arrival.
+    present: f64,
+    /// Posterior of the rate at which someone becomes findable while nobody is: α, β, α/β.
+    arrival_alpha: f64,
+    arrival_beta: f64,
+    arrival_rate: f64,
+    /// The spread of the rates over time (squared coefficient of variation).
+    time_dispersion: f64,
+    /// P(someone found within τ + 60 s of waiting), the posterior predictive.
+    p_found_60s: f64,
+    /// Search hazards per heading 0°, 45°, …, 315° (posterior means, per second; null where
+    /// the heading is unobserved).
+    search_rates: Vec<Option<f64>>,
 }
 
 #[derive(Serialize)]
@@ -303,6 +328,26 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
             observed_seconds: post.observed_seconds,
             observed: post.observed,
             admissible_rate: model.admissible_rate(cell, bin),
+            found: model.found().map(|layer| {
+                let w = layer.wait(cell, bin);
+                let tau = layer.params().confirm_time;
+                FoundQuery {
+                    wait_exposure: w.exposure,
+                    observed: w.observed,
+                    present: w.present,
+                    arrival_alpha: w.alpha,
+                    arrival_beta: w.beta,
+                    arrival_rate: w.rate(),
+                    time_dispersion: w.dispersion,
+                    p_found_60s: 1.0 - w.survival(tau + 60.0, tau),
+                    search_rates: (0..8)
+                        .map(|d| {
+                            let s = layer.search(cell, bin, d);
+                            s.observed.then(|| s.rate())
+                        })
+                        .collect(),
+                }
+            }),
         }
     };
     let c = g.cell_centre(i, j);

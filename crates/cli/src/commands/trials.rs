@@ -326,6 +326,16 @@ pub struct TrialsDone {
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let mut config = load_config(a.config.as_deref())?;
     crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
+    if a.calibration && config.planner.rates == person_search_core::planner::RatesChoice::Found {
+        bail!(
+            "--calibration checks the occurrence layer's analysis (people appear at its rates and \
+             are found at once); it cannot be combined with --rates found"
+        );
+    }
+    if a.calibration {
+        // The calibration people follow the occurrence layer's assumptions.
+        config.planner.rates = person_search_core::planner::RatesChoice::Occurrence;
+    }
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.runs == 0 || a.runs > 1_000_000 {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
