@@ -890,18 +890,26 @@ fn page(
                 w.people,
                 w.observed_cells_day_model
             )),
-            figure(heat_day, "Rates of the whole-day model, which the plans below use."),
+            figure(
+                heat_day,
+                "Occurrence rates (the paper's layer: track pieces per second) of the whole-day \
+                 model. The plans below use its found-person layer: how often a robot waiting at \
+                 a cell, or driving through it, finds someone within 2 m for 3 s \
+                 (docs/found-model.md)."
+            ),
             heat_hours
                 .iter()
                 .map(|(_, svg)| figure(svg, ""))
                 .collect::<String>(),
             para(
-                "The hourly model (model/model.json, the default 1 h bins) shows the time of day: \
-                 lectures, lunch. With two days of patrols each cell is observed only minutes per \
-                 hour, so its hourly rates are dominated by the Gamma(1, 1) prior (a cell observed \
+                "The hourly model (model/model.json, the default 1 h bins, occurrence layer only) \
+                 shows the time of day: lectures, lunch. With two days of patrols each cell is \
+                 observed only minutes per hour, too little for hourly found rates, and the \
+                 hourly occurrence rates are dominated by the Gamma(1, 1) prior (a cell observed \
                  for a minute without anyone has posterior mean 1/61 per second); the plans, the \
                  evaluation and the trials therefore use the whole-day model, as the paper's \
-                 experiments used one constant model."
+                 experiments used one constant model. Its found layer carries the day's variation \
+                 as a learned time factor."
             )
         ),
     );
