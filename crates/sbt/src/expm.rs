@@ -9,7 +9,8 @@
 //! ```
 //!
 //! Every term is non-negative, so no cancellation occurs. The Poisson weights are computed
-//! recursively and cut once the neglected mass is below a tolerance (default 1e-14); they are
+//! recursively and cut once the neglected mass, bounded by a geometric series, is below a
+//! tolerance relative to the kept mass (default 1e-14; [`poisson_terms`]); they are
 //! then renormalised to sum to 1, so the result stays exactly stochastic. When Λh exceeds
 //! [`MAX_POISSON_MEAN`] the step is split into 2^p sub-steps (and the matrix squared p times),
 //! because e^{−Λh} would underflow.
@@ -41,8 +42,100 @@ pub struct PoissonWeights {
     pub truncated: f64,
 }
 
-/// Poisson weights for uniformization: `e^{−x} xⁿ/n!` for n = 0..N, where N is the first index
-/// with N > x and neglected mass ≤ `tol`, computed by the recursion `w_{n+1} = w_n·x/(n+1)`.
+/// Unnormalised Poisson probabilities `w_n = e^{−x} xⁿ/n!`, n = 0..=N, truncated where the
+/// remaining mass is negligible relative to the kept mass. The one implementation of the
+/// truncation: [`poisson_weights`] (the uniformization steps) and the planner's candidate
+/// analysis both use it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoissonTerms {
+    /// `w_0..=w_N` (not renormalised; entries below the smallest normal double are 0).
+    pub terms: Vec<f64>,
+    /// Σ of the terms, in index order.
+    pub sum: f64,
+    /// A rigorous upper bound on the neglected mass Σ_{n > N} w_n (up to rounding of the
+    /// terms themselves): `w_N · x/(N + 1 − x)`, the geometric series the ratios
+    /// `w_{n+1}/w_n = x/(n + 1) ≤ x/(N + 1)` are dominated by.
+    pub tail_bound: f64,
+}
+
+/// ln n! by Stirling's series (exact to about 1e-15 relative for n ≥ 10; summed for n < 10).
+fn ln_factorial(n: u64) -> f64 {
+    if n < 10 {
+        return (2..=n).map(|k| (k as f64).ln()).sum();
+    }
+    let x = n as f64;
+    let inv = 1.0 / x;
+    let inv2 = inv * inv;
+    x * x.ln() - x
+        + 0.5 * (std::f64::consts::TAU * x).ln()
+        + inv * (1.0 / 12.0 - inv2 * (1.0 / 360.0 - inv2 * (1.0 / 1260.0 - inv2 / 1680.0)))
+}
+
+/// The Poisson probabilities `e^{−x} xⁿ/n!` for n = 0..=N, where N is the first index with
+/// N ≥ x whose neglected mass is at most `rel_tol` times the kept mass, judged by the
+/// geometric tail bound (see [`PoissonTerms::tail_bound`]), never by `1 − Σ w_n`: that
+/// difference is lost to rounding below about 1e-16, so a test `1 − Σ ≤ tol` with a tolerance
+/// near or below the double spacing at 1 may never hold.
+///
+/// For `e^{−x}` representable (x ≤ 700) the terms follow the recursion
+/// `w_{n+1} = w_n·x/(n + 1)` from `w_0 = e^{−x}`; for larger x they start from the mode
+/// `⌊x⌋` (its logarithm by Stirling's series) and recurse down and up, so any finite x ≥ 0
+/// works. The count is capped at x + 40√x + 100 (a tail far below any double).
+///
+/// `x` must be finite and ≥ 0 and `rel_tol` positive (the callers check).
+pub fn poisson_terms(x: f64, rel_tol: f64) -> PoissonTerms {
+    debug_assert!(x.is_finite() && x >= 0.0 && rel_tol > 0.0);
+    if x == 0.0 {
+        return PoissonTerms {
+            terms: vec![1.0],
+            sum: 1.0,
+            tail_bound: 0.0,
+        };
+    }
+    let cap = (x + 40.0 * x.sqrt() + 100.0) as usize;
+    let w0 = (-x).exp();
+    let (mut terms, mut w, mut n) = if w0 >= f64::MIN_POSITIVE {
+        (vec![w0], w0, 0_usize)
+    } else {
+        // Start at the mode and recurse downwards (w_{n−1} = w_n·n/x) until underflow.
+        let m = x.floor() as usize;
+        let wm = (-x + m as f64 * x.ln() - ln_factorial(m as u64)).exp();
+        let mut t = vec![0.0; m + 1];
+        t[m] = wm;
+        let mut v = wm;
+        for k in (1..=m).rev() {
+            v *= k as f64 / x;
+            if v < f64::MIN_POSITIVE {
+                break;
+            }
+            t[k - 1] = v;
+        }
+        (t, wm, m)
+    };
+    let mut sum: f64 = terms.iter().sum();
+    loop {
+        // Every later ratio w_{k+1}/w_k = x/(k + 1) is at most r = x/(n + 1) < 1 once n + 1 > x.
+        let tail_bound = if (n + 1) as f64 > x {
+            w * x / ((n + 1) as f64 - x)
+        } else {
+            f64::INFINITY
+        };
+        if (n as f64 >= x && tail_bound <= rel_tol * sum) || n >= cap {
+            return PoissonTerms {
+                terms,
+                sum,
+                tail_bound: tail_bound.min(1.0),
+            };
+        }
+        n += 1;
+        w *= x / n as f64;
+        terms.push(w);
+        sum += w;
+    }
+}
+
+/// Poisson weights for uniformization: `e^{−x} xⁿ/n!` for n = 0..N (the truncation of
+/// [`poisson_terms`] with relative tolerance `tol`), renormalised to sum to 1.
 ///
 /// Use x ≤ ~700 (e^{−x} must not underflow; the engines keep x ≤ [`MAX_POISSON_MEAN`]).
 ///
@@ -60,34 +153,24 @@ pub fn poisson_weights(x: f64, tol: f64) -> Result<PoissonWeights> {
             "truncation tolerance must be in (0, 1), found {tol}"
         )));
     }
-    let w0 = (-x).exp();
-    if w0 == 0.0 {
+    if (-x).exp() == 0.0 {
         return Err(SbtError::Generator(format!(
             "poisson mean {x} is too large for one uniformization step (e^-x underflows)"
         )));
     }
-    let mut weights = vec![w0];
-    let mut sum = w0;
-    let mut w = w0;
-    let mut n = 0_usize;
-    loop {
-        let rest = 1.0 - sum;
-        if (n as f64) > x && (rest <= tol || w <= f64::EPSILON * sum * 1e-3) {
-            break;
-        }
-        n += 1;
-        w *= x / n as f64;
-        weights.push(w);
-        sum += w;
-        if n > 100_000 {
-            break;
-        }
-    }
-    let truncated = (1.0 - sum).max(0.0);
-    for w in &mut weights {
+    let PoissonTerms {
+        mut terms,
+        sum,
+        tail_bound,
+    } = poisson_terms(x, tol);
+    let truncated = ((1.0 - sum).max(0.0)).min(tail_bound);
+    for w in &mut terms {
         *w /= sum;
     }
-    Ok(PoissonWeights { weights, truncated })
+    Ok(PoissonWeights {
+        weights: terms,
+        truncated,
+    })
 }
 
 /// A CTMC generator whose off-diagonal rates all point to larger state indices
@@ -490,6 +573,71 @@ impl TransitionMatrix {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Σ_{n > N} w_n / w_N = Σ_{k ≥ 1} Π_{j=1..k} x/(N + j), summed to convergence (the exact
+    /// relative tail, independent of the geometric bound).
+    fn exact_relative_tail(x: f64, n: usize) -> f64 {
+        let (mut term, mut sum, mut k) = (1.0_f64, 0.0_f64, 1_usize);
+        loop {
+            term *= x / (n + k) as f64;
+            sum += term;
+            if term < sum * 1e-20 {
+                return sum;
+            }
+            k += 1;
+        }
+    }
+
+    #[test]
+    fn poisson_truncation_stops_where_the_exact_tail_is_below_tolerance() {
+        for &x in &[0.5, 3.0, 20.0, 84.0, 150.0, 432.0, 699.0, 800.0, 2000.0] {
+            for &tol in &[1e-8, 1e-14, 1e-16, 1e-18] {
+                let t = poisson_terms(x, tol);
+                let n = t.terms.len() - 1;
+                // The exact neglected mass is below tol (relative to the kept mass) ...
+                let tail = t.terms[n] * exact_relative_tail(x, n);
+                assert!(
+                    tail <= tol * t.sum,
+                    "x {x} tol {tol}: tail {tail:e} at N = {n}"
+                );
+                assert!(t.tail_bound >= tail * (1.0 - 1e-12));
+                // ... and stopping one or two jumps earlier would not do: N is the first index
+                // where the exact tail is small enough, or the one after it (the geometric
+                // bound is within a factor (N + 1)/(N + 1 − x) of the exact tail).
+                let first_ok = (0..=n)
+                    .find(|&m| {
+                        m as f64 >= x && {
+                            let kept: f64 = t.terms[..=m].iter().sum();
+                            t.terms[m] * exact_relative_tail(x, m) <= tol * kept
+                        }
+                    })
+                    .unwrap();
+                assert!(
+                    n <= first_ok + 1,
+                    "x {x} tol {tol}: N = {n}, exact first {first_ok}"
+                );
+                // The kept mass is 1 up to the tolerance and rounding.
+                assert!((t.sum + tail - 1.0).abs() < 1e-12, "x {x}: sum {}", t.sum);
+            }
+        }
+        // The old test `1 − Σ ≤ 1e-16` never held at x = 150 and ran to the safety bound
+        // x + 40√x + 50 = 690; the relative test stops near x + 9√x.
+        let n = poisson_terms(150.0, 1e-16).terms.len() - 1;
+        assert!(n < 150 + 10 * 13, "{n}");
+    }
+
+    #[test]
+    fn large_means_start_at_the_mode() {
+        // Around the threshold both branches give the same pmf (relative 1e-12).
+        let a = poisson_terms(700.0, 1e-16);
+        let b = poisson_terms(750.0, 1e-16);
+        assert!((a.sum - 1.0).abs() < 1e-12 && (b.sum - 1.0).abs() < 1e-12);
+        // w_n for x = 750 at n = 750 from ln w = −x + n ln x − ln n!, by direct summation.
+        let ln_fact: f64 = (2..=750).map(|k| f64::from(k).ln()).sum();
+        let want = (-750.0 + 750.0 * 750.0_f64.ln() - ln_fact).exp();
+        assert!((b.terms[750] / want - 1.0).abs() < 1e-11);
+        assert_eq!(poisson_terms(0.0, 1e-16).terms, vec![1.0]);
+    }
 
     #[test]
     fn triangular_square_matches_dense_product() {

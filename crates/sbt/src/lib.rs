@@ -73,7 +73,9 @@ pub use compose::{
 pub use curves::{Curves, TimeGrid};
 pub use dtmc::{chain_curves, chain_distributions, dtmc};
 pub use error::{Result, SbtError};
-pub use expm::{Generator, PoissonWeights, TransitionMatrix, poisson_weights};
+pub use expm::{
+    Generator, PoissonTerms, PoissonWeights, TransitionMatrix, poisson_terms, poisson_weights,
+};
 pub use json::JsonLeaf;
 pub use kernel::{GeometricRun, Kernel, Pmf};
 pub use law::{
