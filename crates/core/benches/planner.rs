@@ -1,13 +1,17 @@
 //! One complete plan on the demo world's 50 m × 25 m floor at 0.05 m (1000 × 500 cells), with
-//! the whole-day model learned from one patrol day: n = 6 (`psbt`, `psbt-exact`) and n = 10.
-//! The analysis of the candidates alone is measured too.
+//! the whole-day model learned from one patrol day (seeded): n = 6 (`psbt`, `psbt-exact`),
+//! 8, 10, 12 and 14. The analysis of the candidates alone is measured too. Before measuring, the
+//! tree chosen by branch-and-bound is checked against full enumeration of all 2·3ⁿ − 1
+//! candidates for every instance (n = 14 takes a while: 9.6 M trees on one thread), and every
+//! iteration checks the tree again.
 //!
 //! `cargo bench -p person-search-core --bench planner`.
 
 use std::sync::LazyLock;
 
 use person_search_core::model::{LearnParams, ModelParams, RateField};
-use person_search_core::planner::{Engine, HelpContext, PlannerParams, Strategy};
+use person_search_core::planner::candidates::{self, Search};
+use person_search_core::planner::{Engine, HelpContext, PlannerParams, SearchTree, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::world::{DemoParams, generate_demo};
 
@@ -41,8 +45,55 @@ static WORLD: LazyLock<Bench> = LazyLock::new(|| {
     }
 });
 
+/// The instances: (strategy, n) with the tree full enumeration chooses.
+static EXPECTED: LazyLock<Vec<((Strategy, usize), SearchTree)>> = LazyLock::new(|| {
+    let w = &*WORLD;
+    let mut out = Vec::new();
+    for (strategy, n) in [
+        (Strategy::Psbt, 6),
+        (Strategy::PsbtExact, 6),
+        (Strategy::Psbt, 8),
+        (Strategy::Psbt, 10),
+        (Strategy::Psbt, 12),
+        (Strategy::Psbt, 14),
+    ] {
+        let params = PlannerParams {
+            places: n,
+            ..PlannerParams::default()
+        };
+        let ctx = HelpContext::new(&w.space, &w.rates, w.help, &params).unwrap();
+        let plan = ctx.plan(strategy, 7).unwrap();
+        let full = candidates::choose(
+            &plan.actions,
+            &plan.order,
+            strategy.engine(),
+            &params,
+            Search::Full,
+        );
+        assert_eq!(plan.tree.steps, full.steps, "{strategy} n = {n}");
+        eprintln!(
+            "{strategy} n = {n}: branch-and-bound chose the full enumeration's tree ({} children, \
+             p = {:.6}; {} of {} trees analysed)",
+            full.steps.len(),
+            full.score.p_success,
+            candidates::choose(
+                &plan.actions,
+                &plan.order,
+                strategy.engine(),
+                &params,
+                Search::Pruned
+            )
+            .analysed,
+            full.candidates
+        );
+        out.push(((strategy, n), plan.tree));
+    }
+    out
+});
+
 fn main() {
     LazyLock::force(&WORLD);
+    LazyLock::force(&EXPECTED);
     divan::main();
 }
 
@@ -52,10 +103,16 @@ fn plan(bencher: divan::Bencher, strategy: Strategy, places: usize) {
         places,
         ..PlannerParams::default()
     };
+    let expect = &EXPECTED
+        .iter()
+        .find(|(k, _)| *k == (strategy, places))
+        .expect("instance checked in EXPECTED")
+        .1;
     bencher.bench_local(|| {
         let ctx = HelpContext::new(&w.space, &w.rates, w.help, &params).unwrap();
         let p = ctx.plan(strategy, 7).unwrap();
         assert_eq!(p.candidates, 2 * 3usize.pow(places as u32) - 1);
+        assert_eq!(&p.tree, expect);
         p.candidates
     });
 }
@@ -73,10 +130,28 @@ fn psbt_exact_n6(bencher: divan::Bencher) {
     plan(bencher, Strategy::PsbtExact, 6);
 }
 
+/// n = 8: 13,121 candidates.
+#[divan::bench(sample_count = 10)]
+fn psbt_n8(bencher: divan::Bencher) {
+    plan(bencher, Strategy::Psbt, 8);
+}
+
 /// n = 10: 118,097 candidates.
-#[divan::bench(sample_count = 5)]
+#[divan::bench(sample_count = 10)]
 fn psbt_n10(bencher: divan::Bencher) {
     plan(bencher, Strategy::Psbt, 10);
+}
+
+/// n = 12: 1,062,881 candidates.
+#[divan::bench(sample_count = 10)]
+fn psbt_n12(bencher: divan::Bencher) {
+    plan(bencher, Strategy::Psbt, 12);
+}
+
+/// n = 14: 9,565,937 candidates.
+#[divan::bench(sample_count = 5)]
+fn psbt_n14(bencher: divan::Bencher) {
+    plan(bencher, Strategy::Psbt, 14);
 }
 
 fn candidates(bencher: divan::Bencher, engine: Engine) {

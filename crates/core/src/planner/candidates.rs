@@ -17,6 +17,7 @@
 //!
 //! Both are checked in tests against independent whole-chain computations.
 
+use super::{ActionSet, Engine, PlannerParams, Step};
 use crate::actions::{StepLaw, Tuple};
 
 /// One Fallback child with the return that follows its success.
@@ -123,32 +124,10 @@ impl PathStats {
     }
 }
 
-/// Poisson probabilities w_n = e^{−a} aⁿ/n! for n = 0..N, with N the first index past the mean
-/// where the remaining tail is below `tol`. Computed in the log domain, so any `a` works.
-pub fn poisson_weights(a: f64, tol: f64) -> Vec<f64> {
-    if a <= 0.0 {
-        return vec![1.0];
-    }
-    let mut out = Vec::new();
-    let mut ln_w = -a;
-    let mut cum = 0.0;
-    let mut n = 0usize;
-    loop {
-        let w = ln_w.exp();
-        out.push(w);
-        cum += w;
-        n += 1;
-        if (n as f64) > a && 1.0 - cum <= tol {
-            break;
-        }
-        // Stop safely far in the tail even if rounding keeps 1 − cum above tol.
-        if (n as f64) > a + 40.0 * a.sqrt() + 50.0 {
-            break;
-        }
-        ln_w += (a / n as f64).ln();
-    }
-    out
-}
+/// Relative tolerance of the Poisson truncation of [`DtmcAnalyser`]: the jumps stop once the
+/// neglected Poisson mass is below 1e-16 of the kept mass (judged by a rigorous tail bound,
+/// [`person_search_sbt::poisson_terms`]), so p_s,T(t_max) loses at most that much.
+pub const POISSON_TOLERANCE: f64 = 1e-16;
 
 /// Incremental mode-F analysis by uniformization over the whole horizon.
 #[derive(Debug, Clone)]
@@ -183,7 +162,7 @@ impl DtmcAnalyser {
                 }
             }
         }
-        let weights = poisson_weights(lambda * t_max, 1e-16);
+        let weights = person_search_sbt::poisson_terms(lambda * t_max, POISSON_TOLERANCE).terms;
         let mut tail = vec![0.0; weights.len() + 1];
         for j in (0..weights.len()).rev() {
             tail[j] = tail[j + 1] + weights[j];
@@ -378,6 +357,585 @@ impl ScheduleAnalyser {
     }
 }
 
+/// How [`choose`] searches the candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Search {
+    /// Branch-and-bound in parallel ([`best_tree`]).
+    Pruned,
+    /// Every candidate, one thread ([`best_tree_full`]).
+    Full,
+}
+
+/// The best of the 2·3ⁿ − 1 candidate trees over `order` (SPEC §5): largest p_s,T(t_max),
+/// then larger μ_T, then fewer leaves; the first found in the enumeration order wins the
+/// remaining ties. Both searches give the same choice.
+pub fn choose(
+    actions: &ActionSet,
+    order: &[usize],
+    engine: Engine,
+    params: &PlannerParams,
+    search: Search,
+) -> Choice {
+    let mut all = vec![Step::Wait { place: 0 }];
+    let mut last_pairs = vec![0];
+    last_pairs.extend_from_slice(order);
+    for (a, &i) in last_pairs.iter().enumerate() {
+        for &j in &order[a.min(order.len())..] {
+            if j != i {
+                all.push(Step::Search { from: i, to: j });
+            }
+        }
+    }
+    for &i in order {
+        all.push(Step::Wait { place: i });
+    }
+    let specs: Vec<ChildSpec> = all.iter().map(|&s| actions.child_spec(s)).collect();
+    let cs = CandidateSteps::new(order, |s| {
+        all.iter()
+            .position(|&t| t == s)
+            .expect("every step of the enumeration was prepared")
+    });
+    fn run<A: Incremental>(an: &A, cs: &CandidateSteps, search: Search) -> Choice {
+        match search {
+            Search::Pruned => best_tree(an, cs),
+            Search::Full => best_tree_full(an, cs),
+        }
+    }
+    match engine {
+        Engine::Dtmc => {
+            let an = DtmcAnalyser::new(&specs, params.actions.t_max);
+            run(
+                &DtmcPool {
+                    analyser: &an,
+                    pool: &specs,
+                },
+                &cs,
+                search,
+            )
+        }
+        Engine::Schedule => {
+            let an = ScheduleAnalyser::new(params.actions.steps(), params.actions.dt);
+            let kernels: Vec<ChildKernel> = specs.iter().map(|c| an.kernel(c)).collect();
+            run(
+                &SchedulePool {
+                    analyser: &an,
+                    kernels: &kernels,
+                },
+                &cs,
+                search,
+            )
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Choosing the best candidate: full enumeration (the reference) and branch-and-bound.
+// ---------------------------------------------------------------------------------------------
+
+/// An incremental analyser over a pool of children (indices into the pool), with what
+/// branch-and-bound needs.
+pub trait Incremental: Sync {
+    /// The state of a prefix.
+    type State: Clone + Send + Sync;
+    /// The empty prefix.
+    fn root(&self) -> Self::State;
+    /// The prefix extended by pool child `child`.
+    fn push(&self, s: &Self::State, child: usize) -> Self::State;
+    /// The score of the tree whose children are the prefix.
+    fn score(&self, s: &Self::State) -> Score;
+    /// `u[q]`: the probability that pool child `child`, started alone at time 0, succeeds and
+    /// its return completes within the time index `q` of [`Self::gain_bound`] (one value for
+    /// an analyser that only bounds at the horizon).
+    fn solo(&self, child: usize) -> Vec<f64>;
+    /// An upper bound on what any extension of `s` can add to p_s,T(t_max) when every later
+    /// child `c` has `solo(c) ≤ 1 − Π(1 − solo(c))`-type success curve `u` (see [`best_tree`]).
+    fn gain_bound(&self, s: &Self::State, u: &[f64]) -> f64;
+}
+
+/// [`DtmcAnalyser`] over a pool of children.
+#[derive(Debug, Clone, Copy)]
+pub struct DtmcPool<'a> {
+    /// The analyser.
+    pub analyser: &'a DtmcAnalyser,
+    /// The children.
+    pub pool: &'a [ChildSpec],
+}
+
+impl Incremental for DtmcPool<'_> {
+    type State = DtmcState;
+    fn root(&self) -> DtmcState {
+        self.analyser.root()
+    }
+    fn push(&self, s: &DtmcState, child: usize) -> DtmcState {
+        self.analyser.push(s, &self.pool[child])
+    }
+    fn score(&self, s: &DtmcState) -> Score {
+        self.analyser.score(s)
+    }
+    fn solo(&self, child: usize) -> Vec<f64> {
+        let s = self.analyser.push(&self.analyser.root(), &self.pool[child]);
+        vec![s.p]
+    }
+    fn gain_bound(&self, s: &DtmcState, u: &[f64]) -> f64 {
+        self.analyser.reach_by_horizon(s) * u[0]
+    }
+}
+
+/// [`ScheduleAnalyser`] over a pool of precomputed child kernels.
+#[derive(Debug, Clone, Copy)]
+pub struct SchedulePool<'a> {
+    /// The analyser.
+    pub analyser: &'a ScheduleAnalyser,
+    /// The children's kernels.
+    pub kernels: &'a [ChildKernel],
+}
+
+impl Incremental for SchedulePool<'_> {
+    type State = ScheduleState;
+    fn root(&self) -> ScheduleState {
+        self.analyser.root()
+    }
+    fn push(&self, s: &ScheduleState, child: usize) -> ScheduleState {
+        self.analyser.push(s, &self.kernels[child])
+    }
+    fn score(&self, s: &ScheduleState) -> Score {
+        self.analyser.score(s)
+    }
+    fn solo(&self, child: usize) -> Vec<f64> {
+        self.kernels[child].h.clone()
+    }
+    fn gain_bound(&self, s: &ScheduleState, u: &[f64]) -> f64 {
+        let k = self.analyser.k;
+        s.start
+            .iter()
+            .enumerate()
+            .filter(|&(_, &a)| a > 0.0)
+            .map(|(j, &a)| a * u[k - j])
+            .sum()
+    }
+}
+
+impl DtmcAnalyser {
+    /// P(the child after the prefix is entered by t_max): Σ_k P(entered at jump k)·P(N ≥ k)
+    /// with N the Poisson jump count over the horizon (1 for the empty prefix).
+    pub fn reach_by_horizon(&self, s: &DtmcState) -> f64 {
+        if s.x.is_empty() {
+            return 1.0;
+        }
+        let n = self.jumps();
+        let mut acc = 0.0;
+        for k in 1..=n {
+            acc += s.x[k - 1] * self.tail[k];
+        }
+        s.f_last * acc
+    }
+}
+
+/// The candidates' children: W_0 and, per place of the tour, its search from each possible
+/// predecessor and its wait, as indices into the analyser's pool.
+#[derive(Debug, Clone)]
+pub struct CandidateSteps {
+    /// The tour: place indices (≥ 1) in visiting order.
+    pub order: Vec<usize>,
+    /// Pool index of W_0.
+    pub w0: usize,
+    /// `search[a][l]`: pool index of the search from `[0, order…][a]` to `order[l]` (a ≤ l).
+    pub search: Vec<Vec<usize>>,
+    /// `wait[l]`: pool index of the wait at `order[l]`.
+    pub wait: Vec<usize>,
+}
+
+impl CandidateSteps {
+    /// The steps of `order` with pool indices given by `index` (called for W_0, every search
+    /// `last → order[l]` with `last` the help location or an earlier place, and every wait).
+    pub fn new(order: &[usize], mut index: impl FnMut(Step) -> usize) -> Self {
+        let n = order.len();
+        let w0 = index(Step::Wait { place: 0 });
+        let mut search = vec![Vec::new(); n + 1];
+        for (a, row) in search.iter_mut().enumerate() {
+            let from = if a == 0 { 0 } else { order[a - 1] };
+            *row = (0..n)
+                .map(|l| {
+                    if l + 1 > a {
+                        index(Step::Search { from, to: order[l] })
+                    } else {
+                        usize::MAX
+                    }
+                })
+                .collect();
+        }
+        let wait = order
+            .iter()
+            .map(|&p| index(Step::Wait { place: p }))
+            .collect();
+        Self {
+            order: order.to_vec(),
+            w0,
+            search,
+            wait,
+        }
+    }
+
+    /// Number of candidate trees, 2·3ⁿ − 1.
+    pub fn count(&self) -> usize {
+        2 * 3usize.pow(self.order.len() as u32) - 1
+    }
+}
+
+/// The chosen candidate and how it was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    /// Its Fallback children.
+    pub steps: Vec<Step>,
+    /// Its score.
+    pub score: Score,
+    /// Number of candidate trees it was chosen from (2·3ⁿ − 1, pruned ones included).
+    pub candidates: usize,
+    /// Number of trees actually analysed (pushed); equals `candidates` without pruning.
+    pub analysed: usize,
+}
+
+/// The ranking of the candidates: larger p_s,T(t_max), then larger μ_T (both compared with a
+/// tolerance of 1e-12), then fewer leaves; offered in enumeration order, a candidate replaces
+/// the best so far only when it is better, so the first found wins the remaining ties.
+const TIE_EPS: f64 = 1e-12;
+
+fn better(score: Score, len: usize, best: Score, best_len: usize) -> bool {
+    let eps = TIE_EPS;
+    if score.p_success > best.p_success + eps {
+        true
+    } else if score.p_success + eps < best.p_success {
+        false
+    } else if score.mu > best.mu * (1.0 + eps) + eps {
+        true
+    } else if score.mu * (1.0 + eps) + eps < best.mu {
+        false
+    } else {
+        len < best_len
+    }
+}
+
+/// The fold of the ranking over candidates offered in enumeration order.
+#[derive(Debug, Clone)]
+struct Fold {
+    steps: Vec<Step>,
+    score: Score,
+    /// Smallest p_success of the best so far after the first candidate (for the certificate
+    /// of [`best_tree`]).
+    low: f64,
+}
+
+impl Fold {
+    fn new() -> Self {
+        Self {
+            steps: vec![Step::Wait { place: 0 }],
+            score: Score {
+                p_success: -1.0,
+                mu: 0.0,
+            },
+            low: f64::INFINITY,
+        }
+    }
+
+    fn offer(&mut self, score: Score, steps: &[Step]) {
+        if better(score, steps.len(), self.score, self.steps.len()) {
+            self.score = score;
+            self.steps.clear();
+            self.steps.extend_from_slice(steps);
+            self.low = self.low.min(score.p_success);
+        }
+    }
+}
+
+/// Depth-first enumeration of the candidates: W_0 in or out, then each place in order skipped,
+/// searched through, or searched to and waited at. Every non-empty tree is offered to `visit`
+/// exactly once, right after its last child was pushed. `descend(state, level, last)` is asked
+/// before a subtree of later places is entered (`last`: position in `[0, order…]` of the last
+/// place searched to) and may refuse it.
+fn walk<A: Incremental>(
+    an: &A,
+    cs: &CandidateSteps,
+    level: usize,
+    last: usize,
+    state: &A::State,
+    steps: &mut Vec<Step>,
+    descend: &mut impl FnMut(&A::State, usize, usize) -> bool,
+    visit: &mut impl FnMut(&A::State, &[Step]),
+) {
+    let Some(&i) = cs.order.get(level) else {
+        return;
+    };
+    if !descend(state, level, last) {
+        return;
+    }
+    let from = if last == 0 { 0 } else { cs.order[last - 1] };
+    // Skip place i.
+    walk(an, cs, level + 1, last, state, steps, descend, visit);
+    // Search through to i.
+    let through = an.push(state, cs.search[last][level]);
+    steps.push(Step::Search { from, to: i });
+    visit(&through, steps);
+    walk(
+        an,
+        cs,
+        level + 1,
+        level + 1,
+        &through,
+        steps,
+        descend,
+        visit,
+    );
+    // Search to i and wait there.
+    let waited = an.push(&through, cs.wait[level]);
+    steps.push(Step::Wait { place: i });
+    visit(&waited, steps);
+    walk(an, cs, level + 1, level + 1, &waited, steps, descend, visit);
+    steps.pop();
+    steps.pop();
+}
+
+/// The best candidate by full enumeration of all 2·3ⁿ − 1 trees (one thread; the reference
+/// [`best_tree`] is tested against).
+pub fn best_tree_full<A: Incremental>(an: &A, cs: &CandidateSteps) -> Choice {
+    let mut fold = Fold::new();
+    let mut steps = Vec::new();
+    let mut analysed = 0;
+    let mut visit = |s: &A::State, st: &[Step]| {
+        analysed += 1;
+        fold.offer(an.score(s), st);
+    };
+    let root = an.root();
+    walk(
+        an,
+        cs,
+        0,
+        0,
+        &root,
+        &mut steps,
+        &mut |_, _, _| true,
+        &mut visit,
+    );
+    let w0 = an.push(&root, cs.w0);
+    steps.push(Step::Wait { place: 0 });
+    visit(&w0, &steps);
+    walk(
+        an,
+        cs,
+        0,
+        0,
+        &w0,
+        &mut steps,
+        &mut |_, _, _| true,
+        &mut visit,
+    );
+    Choice {
+        steps: fold.steps,
+        score: fold.score,
+        candidates: cs.count(),
+        analysed,
+    }
+}
+
+/// Candidates kept within this much of the best p_s,T(t_max) found so far; the rest cannot be
+/// chosen (see [`best_tree`]).
+const KEEP_WITHIN: f64 = 1e-9;
+/// Absolute slack added to every bound for the rounding of the analysers' sums.
+const BOUND_SLACK: f64 = 1e-11;
+
+/// `rest[level][last]`: `u_R = 1 − Π_{c ∈ R}(1 − solo(c))`, elementwise, over the children R
+/// that can follow a prefix at `level` whose last place is `last` (searches from `last` or a
+/// later place to a later place, waits at later places).
+fn rest_bounds<A: Incremental>(an: &A, cs: &CandidateSteps) -> Vec<Vec<Vec<f64>>> {
+    let n = cs.order.len();
+    let mut cache = std::collections::BTreeMap::new();
+    let mut get = |c: usize| -> Vec<f64> { cache.entry(c).or_insert_with(|| an.solo(c)).clone() };
+    let len = get(cs.w0).len();
+    let mut out = vec![vec![Vec::new(); n + 1]; n + 1];
+    for level in 0..=n {
+        // Children among the later places themselves: searches between them, their waits.
+        let mut miss = vec![1.0; len];
+        let mul = |u: &[f64], miss: &mut Vec<f64>| {
+            for (m, &x) in miss.iter_mut().zip(u) {
+                *m *= 1.0 - x.clamp(0.0, 1.0);
+            }
+        };
+        for l in level..n {
+            mul(&get(cs.wait[l]), &mut miss);
+            for a in level + 1..=l {
+                mul(&get(cs.search[a][l]), &mut miss);
+            }
+        }
+        for last in 0..=level {
+            let mut m = miss.clone();
+            for l in level..n {
+                mul(&get(cs.search[last][l]), &mut m);
+            }
+            out[level][last] = m.iter().map(|&x| 1.0 - x).collect();
+        }
+    }
+    out
+}
+
+/// The best candidate by branch-and-bound, in parallel over prefixes: the same tree (and score)
+/// as [`best_tree_full`], whatever the number of threads.
+///
+/// **The bound.** Take a prefix (c_1 … c_m) and any extension (c_1 … c_m, d_1 … d_r) with the
+/// d_j drawn from the children R that can follow it. The extension succeeds by t_max only if
+/// control reaches d_1 by t_max (probability `reach`) and then some d_j, started at its own
+/// start time τ_j ≥ τ_1, succeeds with its return within t_max − τ_j ≤ t_max. Every child's
+/// run is independent of the others and of when it starts (both engines compose independent,
+/// time-homogeneous leaf laws, whatever those laws are: exponential tuples, the schedule's
+/// arbitrary step pmfs, the found-person layer's delayed Gamma-mixture waits), so with
+/// s_d(t) = P(d alone succeeds with its return within t),
+///
+/// ```text
+/// p(extension) − p(prefix) ≤ E[1{τ_1 ≤ t_max} · (1 − Π_{d ∈ R}(1 − s_d(t_max − τ_1)))]
+/// ```
+///
+/// The schedule engine evaluates this on the grid (Σ_j start[j]·u_R[K − j]); the dtmc engine
+/// uses s_d(t_max), P(τ_1 ≤ t_max)·u_R. A subtree is pruned when p(prefix) + bound is below the
+/// best p_s,T(t_max) found so far minus 1e-9 ([`KEEP_WITHIN`]).
+///
+/// **The same choice.** The ranking (see [`better`]) compares with a tolerance, so it is not a
+/// total order, and the choice is a fold in enumeration order. Every tree with p ≥ p* − 1e-9
+/// (p* the largest p) is analysed and kept, in enumeration order (tasks are joined in order);
+/// the fold over them equals the fold over all trees when the first kept tree and every best
+/// of the fold are at least 2·10⁻¹² above p* − 1e-9: the others, below p* − 1e-9, then never
+/// beat the best so far. This is checked; if it fails (a chain of 500 near-ties), the full
+/// enumeration decides.
+pub fn best_tree<A: Incremental>(an: &A, cs: &CandidateSteps) -> Choice {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+    let n = cs.order.len();
+    if n < 3 {
+        return best_tree_full(an, cs);
+    }
+    let rest = rest_bounds(an, cs);
+    // Best p so far (non-negative doubles order like their bits).
+    let best_bits = AtomicU64::new(0);
+    let analysed = AtomicUsize::new(0);
+    let raise = |p: f64| {
+        if p > 0.0 {
+            best_bits.fetch_max(p.to_bits(), Ordering::Relaxed);
+        }
+    };
+    let best_p = || f64::from_bits(best_bits.load(Ordering::Relaxed));
+    // Tasks: the subtrees at a fixed depth, in enumeration order, with the trees above them.
+    enum Item<S> {
+        Tree(Score, Vec<Step>),
+        Task(S, usize, usize, Vec<Step>),
+    }
+    let depth = if n >= 10 { 4 } else { (n - 2).min(3) };
+    let mut items: Vec<Item<A::State>> = Vec::new();
+    {
+        fn split<A: Incremental>(
+            an: &A,
+            cs: &CandidateSteps,
+            depth: usize,
+            level: usize,
+            last: usize,
+            state: &A::State,
+            steps: &mut Vec<Step>,
+            items: &mut Vec<Item<A::State>>,
+        ) {
+            if level == depth {
+                items.push(Item::Task(state.clone(), level, last, steps.clone()));
+                return;
+            }
+            let i = cs.order[level];
+            let from = if last == 0 { 0 } else { cs.order[last - 1] };
+            split(an, cs, depth, level + 1, last, state, steps, items);
+            let through = an.push(state, cs.search[last][level]);
+            steps.push(Step::Search { from, to: i });
+            items.push(Item::Tree(an.score(&through), steps.clone()));
+            split(an, cs, depth, level + 1, level + 1, &through, steps, items);
+            let waited = an.push(&through, cs.wait[level]);
+            steps.push(Step::Wait { place: i });
+            items.push(Item::Tree(an.score(&waited), steps.clone()));
+            split(an, cs, depth, level + 1, level + 1, &waited, steps, items);
+            steps.pop();
+            steps.pop();
+        }
+        let root = an.root();
+        let mut steps = Vec::new();
+        split(an, cs, depth, 0, 0, &root, &mut steps, &mut items);
+        let w0 = an.push(&root, cs.w0);
+        steps.push(Step::Wait { place: 0 });
+        items.push(Item::Tree(an.score(&w0), steps.clone()));
+        split(an, cs, depth, 0, 0, &w0, &mut steps, &mut items);
+    }
+    for it in &items {
+        if let Item::Tree(s, _) = it {
+            raise(s.p_success);
+            analysed.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    // Each task: its kept trees (p ≥ best so far − KEEP_WITHIN at the time), in order.
+    let kept: Vec<Vec<(Score, Vec<Step>)>> = items
+        .par_iter()
+        .map(|it| match it {
+            Item::Tree(s, st) => vec![(*s, st.clone())],
+            Item::Task(state, level, last, prefix) => {
+                let mut out: Vec<(Score, Vec<Step>)> = Vec::new();
+                let mut steps = prefix.clone();
+                let mut count = 0usize;
+                let mut visit = |s: &A::State, st: &[Step]| {
+                    count += 1;
+                    let sc = an.score(s);
+                    let b = best_p();
+                    if sc.p_success >= b - KEEP_WITHIN {
+                        raise(sc.p_success);
+                        out.push((sc, st.to_vec()));
+                        if out.len() >= 64 && out.len().is_power_of_two() {
+                            let b = best_p();
+                            out.retain(|(s, _)| s.p_success >= b - KEEP_WITHIN);
+                        }
+                    }
+                };
+                let mut descend = |s: &A::State, level: usize, last: usize| {
+                    let p = an.score(s).p_success;
+                    let bound = p + an.gain_bound(s, &rest[level][last]) * (1.0 + 1e-9);
+                    bound + BOUND_SLACK >= best_p() - KEEP_WITHIN
+                };
+                walk(
+                    an,
+                    cs,
+                    *level,
+                    *last,
+                    state,
+                    &mut steps,
+                    &mut descend,
+                    &mut visit,
+                );
+                analysed.fetch_add(count, Ordering::Relaxed);
+                out
+            }
+        })
+        .collect();
+    let p_star = best_p();
+    let threshold = p_star - KEEP_WITHIN;
+    let mut fold = Fold::new();
+    let mut first = None;
+    for (s, st) in kept.iter().flatten() {
+        if s.p_success >= threshold {
+            first.get_or_insert(s.p_success);
+            fold.offer(*s, st);
+        }
+    }
+    let margin = 2.0 * TIE_EPS;
+    let certified =
+        first.is_some_and(|p| p >= threshold + margin) && fold.low >= threshold + margin;
+    if !certified {
+        return best_tree_full(an, cs);
+    }
+    Choice {
+        steps: fold.steps,
+        score: fold.score,
+        candidates: cs.count(),
+        analysed: analysed.into_inner(),
+    }
+}
+
 #[cfg(test)]
 #[expect(
     clippy::needless_range_loop,
@@ -504,7 +1062,7 @@ mod tests {
     #[test]
     fn poisson_weights_sum_to_one() {
         for a in [0.0, 0.3, 5.0, 200.0, 2000.0] {
-            let w = poisson_weights(a, 1e-16);
+            let w = person_search_sbt::poisson_terms(a, POISSON_TOLERANCE).terms;
             let s: f64 = w.iter().sum();
             assert!((s - 1.0).abs() < 1e-12, "a = {a}: {s}");
         }
@@ -540,6 +1098,213 @@ mod tests {
             }
         }
         assert_eq!(checked, 5 + 25 + 125 + 625);
+    }
+
+    /// A random child: random tuples (dtmc) and random step pmfs (schedule), some of them
+    /// heavy-tailed or delayed, with total mass ≤ 1 (the rest runs past the horizon).
+    fn random_child(rng: &mut rand_chacha::ChaCha8Rng, k: usize) -> ChildSpec {
+        use rand::RngExt;
+        let tuple = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let ps: f64 = rng.random_range(0.0..1.0_f64).powi(2);
+            Tuple {
+                p_success: ps,
+                p_failure: 1.0 - ps,
+                mu: Some(10f64.powf(rng.random_range(-3.0..0.0))),
+                nu: Some(10f64.powf(rng.random_range(-3.0..0.0))),
+            }
+        };
+        let law = |rng: &mut rand_chacha::ChaCha8Rng, len: usize| {
+            let delay = rng.random_range(0..len / 2 + 1);
+            let mut success = vec![0.0; len];
+            let mut failure = vec![0.0; len];
+            let total: f64 = rng.random_range(0.2..1.0);
+            let mut w = Vec::new();
+            for d in delay..len {
+                w.push((
+                    d,
+                    rng.random_range(0.0..1.0_f64).powi(3),
+                    rng.random_range(0.0..1.0),
+                ));
+            }
+            let z: f64 = w.iter().map(|x| x.1).sum::<f64>().max(1e-300);
+            for (d, m, split) in w {
+                success[d] = total * m / z * split;
+                failure[d] = total * m / z * (1.0 - split);
+            }
+            StepLaw { success, failure }
+        };
+        let instant = rng.random_range(0.0..1.0) < 0.2;
+        let t = tuple(rng);
+        let len = rng.random_range(2..k);
+        let l = law(rng, len);
+        let (ret_tuple, ret_law) = if instant {
+            (
+                Tuple {
+                    p_success: 1.0,
+                    p_failure: 0.0,
+                    mu: None,
+                    nu: None,
+                },
+                StepLaw {
+                    success: vec![1.0],
+                    failure: vec![0.0],
+                },
+            )
+        } else {
+            let len = rng.random_range(2..k / 2);
+            (tuple(rng), law(rng, len))
+        };
+        ChildSpec {
+            tuple: t,
+            law: l,
+            ret_tuple,
+            ret_law,
+        }
+    }
+
+    #[test]
+    fn branch_and_bound_chooses_the_full_enumerations_tree_on_random_laws() {
+        use rand::{RngExt, SeedableRng};
+        let mut pruned = 0;
+        for seed in 0..60_u64 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let n = rng.random_range(3..=7_usize);
+            let k = 40;
+            let order: Vec<usize> = (1..=n).collect();
+            let mut steps = Vec::new();
+            let cs = CandidateSteps::new(&order, |s| {
+                steps.push(s);
+                steps.len() - 1
+            });
+            let mut pool: Vec<ChildSpec> = Vec::new();
+            for _ in &steps {
+                // Some children repeat an earlier one exactly: ties the ranking must break the
+                // same way.
+                if !pool.is_empty() && rng.random_range(0.0..1.0) < 0.25 {
+                    let j = rng.random_range(0..pool.len());
+                    pool.push(pool[j].clone());
+                } else {
+                    pool.push(random_child(&mut rng, k));
+                }
+            }
+            let t_max = rng.random_range(5.0..60.0);
+            let dtmc = DtmcAnalyser::new(&pool, t_max);
+            let an = DtmcPool {
+                analyser: &dtmc,
+                pool: &pool,
+            };
+            let (full, bb) = (best_tree_full(&an, &cs), best_tree(&an, &cs));
+            assert_eq!(full.steps, bb.steps, "dtmc, seed {seed}");
+            assert_eq!(full.score, bb.score, "dtmc, seed {seed}");
+            assert_eq!(full.candidates, bb.candidates);
+            pruned += full.analysed - bb.analysed;
+            let sched = ScheduleAnalyser::new(k, 1.0);
+            let kernels: Vec<ChildKernel> = pool.iter().map(|c| sched.kernel(c)).collect();
+            let an = SchedulePool {
+                analyser: &sched,
+                kernels: &kernels,
+            };
+            let (full, bb) = (best_tree_full(&an, &cs), best_tree(&an, &cs));
+            assert_eq!(full.steps, bb.steps, "schedule, seed {seed}");
+            assert_eq!(full.score, bb.score, "schedule, seed {seed}");
+            pruned += full.analysed - bb.analysed;
+        }
+        assert!(pruned > 0, "the bound never pruned");
+    }
+
+    #[test]
+    fn the_bound_holds_for_every_extension_on_random_laws() {
+        use rand::{RngExt, SeedableRng};
+        for seed in 100..130_u64 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let n = rng.random_range(2..=5_usize);
+            let k = 30;
+            let order: Vec<usize> = (1..=n).collect();
+            let mut count = 0;
+            let cs = CandidateSteps::new(&order, |_| {
+                count += 1;
+                count - 1
+            });
+            let pool: Vec<ChildSpec> = (0..count).map(|_| random_child(&mut rng, k)).collect();
+            let sched = ScheduleAnalyser::new(k, 1.0);
+            let kernels: Vec<ChildKernel> = pool.iter().map(|c| sched.kernel(c)).collect();
+            let dtmc = DtmcAnalyser::new(&pool, 25.0);
+            check_bound(
+                &SchedulePool {
+                    analyser: &sched,
+                    kernels: &kernels,
+                },
+                &cs,
+            );
+            check_bound(
+                &DtmcPool {
+                    analyser: &dtmc,
+                    pool: &pool,
+                },
+                &cs,
+            );
+        }
+    }
+
+    /// For every prefix node of the enumeration: p(prefix) + gain bound ≥ p of every tree of
+    /// its subtree.
+    fn check_bound<A: Incremental>(an: &A, cs: &CandidateSteps) {
+        let rest = rest_bounds(an, cs);
+        // Collect (prefix bound, subtree maximum) by walking every node.
+        fn max_below<A: Incremental>(
+            an: &A,
+            cs: &CandidateSteps,
+            rest: &[Vec<Vec<f64>>],
+            level: usize,
+            last: usize,
+            s: &A::State,
+        ) -> f64 {
+            let mut best = f64::NEG_INFINITY;
+            let mut steps = Vec::new();
+            walk(
+                an,
+                cs,
+                level,
+                last,
+                s,
+                &mut steps,
+                &mut |st, lv, la| {
+                    let b = an.score(st).p_success + an.gain_bound(st, &rest[lv][la]);
+                    let m = max_below_inner(an, cs, lv, la, st);
+                    assert!(m <= b + 1e-12, "bound {b} < subtree max {m}");
+                    true
+                },
+                &mut |st, _| best = best.max(an.score(st).p_success),
+            );
+            best
+        }
+        fn max_below_inner<A: Incremental>(
+            an: &A,
+            cs: &CandidateSteps,
+            level: usize,
+            last: usize,
+            s: &A::State,
+        ) -> f64 {
+            let mut best = f64::NEG_INFINITY;
+            let mut steps = Vec::new();
+            walk(
+                an,
+                cs,
+                level,
+                last,
+                s,
+                &mut steps,
+                &mut |_, _, _| true,
+                &mut |st, _| {
+                    best = best.max(an.score(st).p_success);
+                },
+            );
+            best
+        }
+        let root = an.root();
+        max_below(an, cs, &rest, 0, 0, &root);
+        let w0 = an.push(&root, cs.w0);
+        max_below(an, cs, &rest, 0, 0, &w0);
     }
 
     #[test]

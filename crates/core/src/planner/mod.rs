@@ -30,7 +30,7 @@ use crate::model::{FoundField, PeopleModel, RateField};
 use crate::planning::{AStar, DistanceField, PlanError, PlannedPath, PlanningSpace, Snapped};
 use crate::tsp::{self, GaParams, OpenTsp};
 
-use candidates::{ChildSpec, DtmcAnalyser, ScheduleAnalyser, Score};
+use candidates::{ChildSpec, Score};
 use places::{AdmissibleCell, admissible_cells, sample_places, sample_uniform};
 
 /// How the place order is found.
@@ -1055,69 +1055,14 @@ impl ActionSet {
     /// then larger μ_T, then fewer leaves; the first found in the enumeration order wins the
     /// remaining ties.
     pub fn best_candidate(&self, order: &[usize], engine: Engine, params: &PlannerParams) -> Best {
-        let mut steps: Vec<Step> = Vec::new();
-        let mut all = vec![Step::Wait { place: 0 }];
-        let mut last_pairs = vec![0];
-        last_pairs.extend_from_slice(order);
-        for (a, &i) in last_pairs.iter().enumerate() {
-            for &j in &order[a.min(order.len())..] {
-                if j != i {
-                    all.push(Step::Search { from: i, to: j });
-                }
-            }
-        }
-        for &i in order {
-            all.push(Step::Wait { place: i });
-        }
-        let specs: Vec<(Step, ChildSpec)> = all.iter().map(|&s| (s, self.child_spec(s))).collect();
-        let spec = |s: Step| -> &ChildSpec {
-            &specs
-                .iter()
-                .find(|(t, _)| *t == s)
-                .expect("every step of the enumeration was prepared")
-                .1
-        };
-        let mut best = Best {
-            tree: SearchTree::wait_only(),
-            score: Score {
-                p_success: -1.0,
-                mu: 0.0,
+        let choice = candidates::choose(self, order, engine, params, candidates::Search::Pruned);
+        Best {
+            tree: SearchTree {
+                steps: choice.steps,
             },
-            candidates: 0,
-        };
-        match engine {
-            Engine::Dtmc => {
-                let pool: Vec<ChildSpec> = specs.iter().map(|(_, c)| c.clone()).collect();
-                let an = DtmcAnalyser::new(&pool, params.actions.t_max);
-                enumerate(
-                    order,
-                    &an.root(),
-                    &mut steps,
-                    &mut |state, s| an.push(state, spec(s)),
-                    &mut |state, steps| consider(&mut best, an.score(state), steps),
-                );
-            }
-            Engine::Schedule => {
-                let an = ScheduleAnalyser::new(params.actions.steps(), params.actions.dt);
-                let kernels: Vec<(Step, candidates::ChildKernel)> =
-                    specs.iter().map(|(s, c)| (*s, an.kernel(c))).collect();
-                let kernel = |s: Step| {
-                    &kernels
-                        .iter()
-                        .find(|(t, _)| *t == s)
-                        .expect("every step has a kernel")
-                        .1
-                };
-                enumerate(
-                    order,
-                    &an.root(),
-                    &mut steps,
-                    &mut |state, s| an.push(state, kernel(s)),
-                    &mut |state, steps| consider(&mut best, an.score(state), steps),
-                );
-            }
+            score: choice.score,
+            candidates: choice.candidates,
         }
-        best
     }
 }
 
@@ -1130,76 +1075,6 @@ pub struct Best {
     pub score: Score,
     /// How many candidates were compared.
     pub candidates: usize,
-}
-
-fn consider(best: &mut Best, score: Score, steps: &[Step]) {
-    best.candidates += 1;
-    let eps = 1e-12;
-    let better = if score.p_success > best.score.p_success + eps {
-        true
-    } else if score.p_success + eps < best.score.p_success {
-        false
-    } else if score.mu > best.score.mu * (1.0 + eps) + eps {
-        true
-    } else if score.mu * (1.0 + eps) + eps < best.score.mu {
-        false
-    } else {
-        steps.len() < best.tree.steps.len()
-    };
-    if better {
-        best.score = score;
-        best.tree = SearchTree {
-            steps: steps.to_vec(),
-        };
-    }
-}
-
-/// Depth-first enumeration of the candidates: W_0 in or out, then each place in order skipped,
-/// searched through, or searched to and waited at. Every non-empty tree is offered to
-/// `visit` exactly once, right after its last child was pushed.
-fn enumerate<S>(
-    order: &[usize],
-    root: &S,
-    steps: &mut Vec<Step>,
-    push: &mut impl FnMut(&S, Step) -> S,
-    visit: &mut impl FnMut(&S, &[Step]),
-) {
-    fn rec<S>(
-        order: &[usize],
-        level: usize,
-        last: usize,
-        state: &S,
-        steps: &mut Vec<Step>,
-        push: &mut impl FnMut(&S, Step) -> S,
-        visit: &mut impl FnMut(&S, &[Step]),
-    ) {
-        let Some(&i) = order.get(level) else { return };
-        // Skip place i.
-        rec(order, level + 1, last, state, steps, push, visit);
-        // Search through to i.
-        let s = Step::Search { from: last, to: i };
-        let through = push(state, s);
-        steps.push(s);
-        visit(&through, steps);
-        rec(order, level + 1, i, &through, steps, push, visit);
-        // Search to i and wait there.
-        let w = Step::Wait { place: i };
-        let waited = push(&through, w);
-        steps.push(w);
-        visit(&waited, steps);
-        rec(order, level + 1, i, &waited, steps, push, visit);
-        steps.pop();
-        steps.pop();
-    }
-    // Without W_0.
-    rec(order, 0, 0, root, steps, push, visit);
-    // With W_0.
-    let w0 = Step::Wait { place: 0 };
-    let s = push(root, w0);
-    steps.push(w0);
-    visit(&s, steps);
-    rec(order, 0, 0, &s, steps, push, visit);
-    steps.pop();
 }
 
 /// Wall-clock times of a plan, in milliseconds.
