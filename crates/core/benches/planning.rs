@@ -1,7 +1,9 @@
 //! A* and Dijkstra on the largest real map (ATC, 2800 × 1200 cells at 0.05 m).
 //!
-//! `cargo bench -p person-search-core --bench planning`. Without `../shared/data` the benchmark
-//! runs on a synthetic map of the same size (a warehouse of shelves) and says so.
+//! `cargo bench -p person-search-core --bench planning`. The data directory is
+//! `$PERSON_SEARCH_DATA` or `../shared/data`; without the ATC map there the benchmark runs on a
+//! synthetic map of the same size (a warehouse of shelves) and says so
+//! (`PERSON_SEARCH_DATA=/nonexistent cargo bench … --bench planning` to try it).
 
 use std::path::PathBuf;
 use std::sync::LazyLock;
@@ -33,8 +35,11 @@ fn synthetic() -> OccupancyGrid {
 }
 
 static CASE: LazyLock<Case> = LazyLock::new(|| {
-    let atc = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/atc_copa_map/atc_map_pgm.yaml");
+    let data = std::env::var_os("PERSON_SEARCH_DATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+        PathBuf::from,
+    );
+    let atc = data.join("atc_copa_map/atc_map_pgm.yaml");
     let (grid, start, goal) = if atc.exists() {
         let m = person_search_io::map::load_map(&atc).unwrap();
         (m.grid, Point::new(-40.0, -30.0), Point::new(50.0, 10.0))
@@ -88,6 +93,30 @@ fn full_distance_field(bencher: divan::Bencher) {
         let d = f.distance_m(goal).unwrap();
         assert!((d - c.length).abs() < 0.2, "field {d} vs A* {}", c.length);
         d
+    });
+}
+
+/// The field a plan uses: up to `max_distance` = 40 m from the source (the rest is settled
+/// lazily, only if asked for). Checked against the full field on every cell it settled.
+#[divan::bench(sample_count = 20)]
+fn distance_field_within_40m(bencher: divan::Bencher) {
+    let c = &*CASE;
+    let src = c.space.snap("start", c.start, 1.0, None).unwrap().cell;
+    let full = DistanceField::compute(&c.space, src);
+    let bounded = DistanceField::compute_within(&c.space, src, 40.0);
+    let mut settled = 0;
+    for k in 0..c.space.geometry().len() {
+        if let Some(d) = bounded.distance_within_m(k) {
+            assert_eq!(Some(d), full.distance_m(k));
+            settled += 1;
+        } else if let Some(d) = full.distance_m(k) {
+            assert!(d > 40.0, "cell {k} at {d} m not settled");
+        }
+    }
+    bencher.bench_local(|| {
+        let f = DistanceField::compute_within(&c.space, src, 40.0);
+        assert!(!f.is_complete() || settled == c.space.passable_count());
+        f.source()
     });
 }
 

@@ -514,7 +514,7 @@ impl<'a> HelpContext<'a> {
                 snapped.moved, snapped.point
             ));
         }
-        let field = DistanceField::compute(space, snapped.cell);
+        let field = DistanceField::compute_within(space, snapped.cell, params.max_distance);
         let cells = admissible_cells(rates, space, &field, params.max_distance);
         if cells.is_empty() {
             warnings.push(format!(
@@ -855,49 +855,66 @@ impl ActionSet {
         let n = places.len();
         let space = ctx.space;
         let g = *space.geometry();
-        let mut astar = AStar::new(g.len());
-        let mut paths = Vec::with_capacity(n * (n - 1) / 2);
-        for i in 0..n {
-            for j in i + 1..n {
-                let path = if i == 0 {
-                    // From the help location: descend the Dijkstra field (no search needed).
-                    let to = g
-                        .index_of(places[j].point)
-                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
-                    let mut grid = ctx
-                        .field
-                        .path_to_source(space, to)
-                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
-                    grid.cells.reverse();
-                    let points = grid.polyline(&g);
-                    let length = grid.length_m(g.resolution());
-                    PlannedPath {
-                        grid,
-                        points,
-                        length,
-                        start_moved: 0.0,
-                        goal_moved: 0.0,
-                    }
-                } else {
-                    let a = g.index_of(places[i].point);
-                    let b = g.index_of(places[j].point);
-                    let grid = a
-                        .zip(b)
-                        .and_then(|(a, b)| astar.search(space, a, b))
-                        .ok_or(PlannerError::NoPath { from: i, to: j })?;
-                    let points = grid.polyline(&g);
-                    let length = grid.length_m(g.resolution());
-                    PlannedPath {
-                        grid,
-                        points,
-                        length,
-                        start_moved: 0.0,
-                        goal_moved: 0.0,
-                    }
-                };
-                paths.push(path);
-            }
-        }
+        // The pairs' paths, in parallel over contiguous chunks (one A* buffer each); the
+        // result is in pair order whatever the number of threads.
+        let pairs: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .collect();
+        let one = |astar: &mut AStar, i: usize, j: usize| -> Result<PlannedPath, PlannerError> {
+            let path = if i == 0 {
+                // From the help location: descend the Dijkstra field (no search needed).
+                let to = g
+                    .index_of(places[j].point)
+                    .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                let mut grid = ctx
+                    .field
+                    .path_to_source(space, to)
+                    .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                grid.cells.reverse();
+                let points = grid.polyline(&g);
+                let length = grid.length_m(g.resolution());
+                PlannedPath {
+                    grid,
+                    points,
+                    length,
+                    start_moved: 0.0,
+                    goal_moved: 0.0,
+                }
+            } else {
+                let a = g.index_of(places[i].point);
+                let b = g.index_of(places[j].point);
+                let grid = a
+                    .zip(b)
+                    .and_then(|(a, b)| astar.search(space, a, b))
+                    .ok_or(PlannerError::NoPath { from: i, to: j })?;
+                let points = grid.polyline(&g);
+                let length = grid.length_m(g.resolution());
+                PlannedPath {
+                    grid,
+                    points,
+                    length,
+                    start_moved: 0.0,
+                    goal_moved: 0.0,
+                }
+            };
+            Ok(path)
+        };
+        let chunk = pairs.len().div_ceil(rayon::current_num_threads()).max(6);
+        let paths = {
+            use rayon::prelude::*;
+            pairs
+                .par_chunks(chunk)
+                .map(|c| {
+                    let mut astar = AStar::new(g.len());
+                    c.iter()
+                        .map(|&(i, j)| one(&mut astar, i, j))
+                        .collect::<Vec<_>>()
+                })
+                .collect::<Vec<_>>()
+                .into_iter()
+                .flatten()
+                .collect::<Result<Vec<PlannedPath>, PlannerError>>()?
+        };
         let params = ctx.params.actions;
         let waits = places
             .iter()

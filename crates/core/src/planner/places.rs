@@ -42,7 +42,7 @@ pub fn admissible_cells(
         let centre = mg.index_centre(cell);
         let found = sg
             .index_of(centre)
-            .filter(|&k| field.cost(k).is_some())
+            .filter(|&k| field.reaches(k))
             .map(|k| (k, sg.index_centre(k)))
             .or_else(|| {
                 // The nearest reachable free point within the model cell's square.
@@ -58,7 +58,7 @@ pub fn admissible_cells(
                     .map(|s| (s.cell, s.point))
             });
         let Some((k, point)) = found else { continue };
-        let Some(distance) = field.distance_m(k) else {
+        let Some(distance) = field.distance_within_m(k) else {
             continue;
         };
         if distance <= max_distance {

@@ -47,6 +47,15 @@ impl MonotoneQueue {
         self.queues.sort_by_key(|(d, _)| *d);
     }
 
+    /// The smallest key, without popping it.
+    #[inline]
+    pub(crate) fn peek_key(&self) -> Option<u32> {
+        self.queues
+            .iter()
+            .filter_map(|(_, q)| q.front().map(|&(k, _)| k))
+            .min()
+    }
+
     /// Pops an item of the smallest key.
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(u32, u32)> {

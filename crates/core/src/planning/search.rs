@@ -6,6 +6,8 @@
 //! Dijkstra field at the goal. A diagonal step is allowed only when both orthogonal neighbours
 //! it passes are passable, so a path never touches a blocked cell, not even at a corner.
 
+use std::sync::{Arc, OnceLock};
+
 use crate::grid::{GridGeometry, Point};
 
 use super::radix::MonotoneQueue;
@@ -271,24 +273,118 @@ impl PlannedPath {
 }
 
 /// Path costs from one source cell to every cell of its region (Dijkstra).
+///
+/// A field may be computed only up to a cost ([`Self::compute_within`]): the search stops once
+/// every cell up to that cost is settled and keeps its queue. Queries of a cell that lies
+/// farther (reachable, by the region labels, but not yet settled) complete the search once,
+/// lazily, from where it stopped, so every query answers exactly as the full field would.
 #[derive(Debug, Clone)]
 pub struct DistanceField {
     geometry: GridGeometry,
     source: usize,
+    /// Final for costs ≤ `settled`; tentative or [`UNREACHED`] beyond.
     cost: Vec<u32>,
+    /// Largest settled cost ([`UNREACHED`] once the field is complete).
+    settled: u32,
+    /// What completing the search needs (`None` when complete).
+    resume: Option<Box<Resume>>,
+    /// The completed field, computed on the first query beyond `settled`.
+    full: OnceLock<Vec<u32>>,
+}
+
+#[derive(Debug, Clone)]
+struct Resume {
+    queue: MonotoneQueue,
+    passable: Arc<[bool]>,
+    component: Arc<[u32]>,
+}
+
+/// Runs Dijkstra from the queue's state until the smallest key exceeds `until`.
+fn dijkstra_run(
+    passable: &[bool],
+    w: usize,
+    cost: &mut [u32],
+    heap: &mut MonotoneQueue,
+    until: u32,
+) {
+    let table = moves(w);
+    while let Some(c) = heap.peek_key() {
+        if c > until {
+            break;
+        }
+        let (c, k) = heap.pop().expect("peeked");
+        let k = k as usize;
+        if c > cost[k] {
+            continue;
+        }
+        for_neighbours(passable, &table, k, |nb, step| {
+            let nc = c + step;
+            if nc < cost[nb] {
+                cost[nb] = nc;
+                heap.push(nc, nb as u32);
+            }
+        });
+    }
 }
 
 impl DistanceField {
     /// The field from passable cell `source` over the whole region.
     ///
     /// # Complexity
-    /// O(N log N) in the size of the region.
+    /// O(N) in the size of the region.
     pub fn compute(space: &PlanningSpace, source: usize) -> Self {
-        Self::compute_bounded(space, source, u32::MAX)
+        Self::compute_within(space, source, f64::INFINITY)
+    }
+
+    /// The field from `source`, searched up to `max_m` metres of path (further cells are
+    /// settled lazily when first asked for; [`Self::distance_within_m`] never does that).
+    pub fn compute_within(space: &PlanningSpace, source: usize, max_m: f64) -> Self {
+        let n = space.geometry().len();
+        let mut cost = vec![UNREACHED; n];
+        // Cells of cost ≤ `until` are settled; one unit of margin over max_m.
+        let until = if max_m.is_finite() && max_m >= 0.0 {
+            let c = (max_m / space.geometry().resolution() * f64::from(STRAIGHT)).ceil() + 1.0;
+            if c < f64::from(UNREACHED - 1) {
+                c as u32
+            } else {
+                UNREACHED
+            }
+        } else {
+            UNREACHED
+        };
+        let mut heap = MonotoneQueue::default();
+        if space.is_passable(source) {
+            cost[source] = 0;
+            heap.push(0, source as u32);
+            dijkstra_run(
+                space.passable(),
+                space.geometry().width(),
+                &mut cost,
+                &mut heap,
+                until,
+            );
+        }
+        let complete = heap.peek_key().is_none();
+        let resume = (!complete).then(|| {
+            let (passable, component) = space.shared();
+            Box::new(Resume {
+                queue: heap,
+                passable,
+                component,
+            })
+        });
+        Self {
+            geometry: *space.geometry(),
+            source,
+            cost,
+            settled: if complete { UNREACHED } else { until },
+            resume,
+            full: OnceLock::new(),
+        }
     }
 
     /// The field from `source`, stopping at cost `max_cost`: cells farther away stay
-    /// unreached.
+    /// unreached (for good: queries do not complete this field).
     pub fn compute_bounded(space: &PlanningSpace, source: usize, max_cost: u32) -> Self {
         let n = space.geometry().len();
         let mut cost = vec![UNREACHED; n];
@@ -317,7 +413,54 @@ impl DistanceField {
             geometry: *space.geometry(),
             source,
             cost,
+            settled: UNREACHED,
+            resume: None,
+            full: OnceLock::new(),
         }
+    }
+
+    /// Whether the field is complete (no lazy part left).
+    pub fn is_complete(&self) -> bool {
+        self.resume.is_none() || self.full.get().is_some()
+    }
+
+    /// The complete cost array (completing the search if needed).
+    fn full_costs(&self) -> &[u32] {
+        match &self.resume {
+            None => &self.cost,
+            Some(r) => self.full.get_or_init(|| {
+                let mut cost = self.cost.clone();
+                let mut heap = r.queue.clone();
+                dijkstra_run(
+                    &r.passable,
+                    self.geometry.width(),
+                    &mut cost,
+                    &mut heap,
+                    UNREACHED,
+                );
+                cost
+            }),
+        }
+    }
+
+    /// Whether `cell` is reachable from the source (no search needed).
+    pub fn reaches(&self, cell: usize) -> bool {
+        match &self.resume {
+            None => self.cost[cell] != UNREACHED,
+            Some(r) => {
+                r.component[cell] != crate::planning::NO_COMPONENT
+                    && r.component[cell] == r.component[self.source]
+            }
+        }
+    }
+
+    /// Path distance in metres to a cell settled by the bounded search, `None` when it is
+    /// unreachable or farther than the bound of [`Self::compute_within`] (which is at least
+    /// its `max_m`). Never completes the field.
+    pub fn distance_within_m(&self, cell: usize) -> Option<f64> {
+        let c = self.cost[cell];
+        (c != UNREACHED && (self.resume.is_none() || c <= self.settled))
+            .then(|| cost_to_m(c, self.geometry.resolution()))
     }
 
     /// The source cell.
@@ -328,12 +471,19 @@ impl DistanceField {
     /// Integer cost of a cell, `None` when unreached.
     pub fn cost(&self, cell: usize) -> Option<u32> {
         let c = self.cost[cell];
+        if c != UNREACHED && (self.resume.is_none() || c <= self.settled) {
+            return Some(c);
+        }
+        if !self.reaches(cell) {
+            return None;
+        }
+        let c = self.full_costs()[cell];
         (c != UNREACHED).then_some(c)
     }
 
-    /// The raw cost array ([`UNREACHED`] for unreached cells).
+    /// The raw cost array ([`UNREACHED`] for unreached cells), complete.
     pub fn costs(&self) -> &[u32] {
-        &self.cost
+        self.full_costs()
     }
 
     /// Path distance from the source to a cell, in metres.
@@ -351,15 +501,22 @@ impl DistanceField {
     /// (deterministic: the first consistent neighbour in a fixed order).
     pub fn path_to_source(&self, space: &PlanningSpace, cell: usize) -> Option<GridPath> {
         let total = self.cost(cell)?;
+        // Settled costs suffice below the bound: a descent only visits smaller costs, and a
+        // tentative cost above the bound never matches `ck − step` ≤ the bound.
+        let costs: &[u32] = if total <= self.settled || self.resume.is_none() {
+            &self.cost
+        } else {
+            self.full_costs()
+        };
         let table = moves(self.geometry.width());
         let passable = space.passable();
         let mut cells = vec![cell];
         let mut k = cell;
         while k != self.source {
-            let ck = self.cost[k];
+            let ck = costs[k];
             let mut next = None;
             for_neighbours(passable, &table, k, |n, step| {
-                if next.is_none() && self.cost[n] != UNREACHED && self.cost[n] + step == ck {
+                if next.is_none() && costs[n] != UNREACHED && costs[n] + step == ck {
                     next = Some(n);
                 }
             });
@@ -402,6 +559,48 @@ mod tests {
         let p = a.search(&s, g.index(1, 1), g.index(5, 3)).unwrap();
         assert_eq!(p.cost, 2 * DIAGONAL + 2 * STRAIGHT);
         assert_eq!(p.polyline(&g).len(), 3);
+    }
+
+    #[test]
+    fn a_bounded_field_answers_like_the_full_one() {
+        let s = space_from(&[
+            "############",
+            "#....#.....#",
+            "#.##.#.###.#",
+            "#.#..#...#.#",
+            "#.#.####.#.#",
+            "#...#......#",
+            "#####..#####",
+            "#.#........#",
+            "############",
+        ]);
+        let g = *s.geometry();
+        let src = g.index(1, 1);
+        let full = DistanceField::compute(&s, src);
+        assert!(full.is_complete());
+        for max_m in [0.0, 1.0, 3.5, 7.0, 100.0] {
+            let f = DistanceField::compute_within(&s, src, max_m);
+            // What the bounded search settled, without completing anything.
+            for k in 0..g.len() {
+                match f.distance_within_m(k) {
+                    Some(d) => assert_eq!(Some(d), full.distance_m(k)),
+                    None => assert!(full.distance_m(k).is_none_or(|d| d > max_m)),
+                }
+                assert_eq!(f.reaches(k), full.cost(k).is_some());
+            }
+            // Every query, completing lazily when needed.
+            let lazy = f.clone();
+            for k in 0..g.len() {
+                assert_eq!(lazy.cost(k), full.cost(k), "max {max_m}, cell {k}");
+                assert_eq!(
+                    lazy.path_to_source(&s, k),
+                    full.path_to_source(&s, k),
+                    "max {max_m}, cell {k}"
+                );
+            }
+            assert_eq!(lazy.costs(), full.costs());
+            assert!(lazy.is_complete());
+        }
     }
 
     #[test]

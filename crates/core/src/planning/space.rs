@@ -1,5 +1,7 @@
 //! The planning space: where the robot's centre may be.
 
+use std::sync::Arc;
+
 use thiserror::Error;
 
 use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, squared_distance_transform};
@@ -50,8 +52,9 @@ pub enum PlanError {
 #[derive(Debug, Clone)]
 pub struct PlanningSpace {
     geometry: GridGeometry,
-    passable: Vec<bool>,
-    component: Vec<u32>,
+    // Shared (cheap to clone) so that a lazily completed distance field can keep them.
+    passable: Arc<[bool]>,
+    component: Arc<[u32]>,
     robot_radius: f64,
 }
 
@@ -118,8 +121,8 @@ impl PlanningSpace {
         let component = label_components(w, h, &passable);
         Self {
             geometry,
-            passable,
-            component,
+            passable: passable.into(),
+            component: component.into(),
             robot_radius: radius,
         }
     }
@@ -154,6 +157,11 @@ impl PlanningSpace {
         self.passable.iter().filter(|&&p| p).count()
     }
 
+    /// The passable mask and the region labels, shared.
+    pub(crate) fn shared(&self) -> (Arc<[bool]>, Arc<[u32]>) {
+        (Arc::clone(&self.passable), Arc::clone(&self.component))
+    }
+
     /// Connected-region label of a cell ([`NO_COMPONENT`] when not passable).
     pub fn component(&self, cell: usize) -> u32 {
         self.component[cell]
@@ -162,7 +170,7 @@ impl PlanningSpace {
     /// Sizes (in cells) of the connected regions, indexed by region label.
     pub fn region_sizes(&self) -> Vec<usize> {
         let mut sizes = Vec::new();
-        for &c in &self.component {
+        for &c in self.component.iter() {
             if c != NO_COMPONENT {
                 let c = c as usize;
                 if c >= sizes.len() {
