@@ -871,47 +871,51 @@ pub fn best_tree<A: Incremental>(an: &A, cs: &CandidateSteps) -> Choice {
         }
     }
     // Each task: its kept trees (p ≥ best so far − KEEP_WITHIN at the time), in order.
-    let kept: Vec<Vec<(Score, Vec<Step>)>> = items
-        .par_iter()
-        .map(|it| match it {
-            Item::Tree(s, st) => vec![(*s, st.clone())],
-            Item::Task(state, level, last, prefix) => {
-                let mut out: Vec<(Score, Vec<Step>)> = Vec::new();
-                let mut steps = prefix.clone();
-                let mut count = 0usize;
-                let mut visit = |s: &A::State, st: &[Step]| {
-                    count += 1;
-                    let sc = an.score(s);
-                    let b = best_p();
-                    if sc.p_success >= b - KEEP_WITHIN {
-                        raise(sc.p_success);
-                        out.push((sc, st.to_vec()));
-                        if out.len() >= 64 && out.len().is_power_of_two() {
-                            let b = best_p();
-                            out.retain(|(s, _)| s.p_success >= b - KEEP_WITHIN);
-                        }
+    let task = |it: &Item<A::State>| match it {
+        Item::Tree(s, st) => vec![(*s, st.clone())],
+        Item::Task(state, level, last, prefix) => {
+            let mut out: Vec<(Score, Vec<Step>)> = Vec::new();
+            let mut steps = prefix.clone();
+            let mut count = 0usize;
+            let mut visit = |s: &A::State, st: &[Step]| {
+                count += 1;
+                let sc = an.score(s);
+                let b = best_p();
+                if sc.p_success >= b - KEEP_WITHIN {
+                    raise(sc.p_success);
+                    out.push((sc, st.to_vec()));
+                    if out.len() >= 64 && out.len().is_power_of_two() {
+                        let b = best_p();
+                        out.retain(|(s, _)| s.p_success >= b - KEEP_WITHIN);
                     }
-                };
-                let mut descend = |s: &A::State, level: usize, last: usize| {
-                    let p = an.score(s).p_success;
-                    let bound = p + an.gain_bound(s, &rest[level][last]) * (1.0 + 1e-9);
-                    bound + BOUND_SLACK >= best_p() - KEEP_WITHIN
-                };
-                walk(
-                    an,
-                    cs,
-                    *level,
-                    *last,
-                    state,
-                    &mut steps,
-                    &mut descend,
-                    &mut visit,
-                );
-                analysed.fetch_add(count, Ordering::Relaxed);
-                out
-            }
-        })
-        .collect();
+                }
+            };
+            let mut descend = |s: &A::State, level: usize, last: usize| {
+                let p = an.score(s).p_success;
+                let bound = p + an.gain_bound(s, &rest[level][last]) * (1.0 + 1e-9);
+                bound + BOUND_SLACK >= best_p() - KEEP_WITHIN
+            };
+            walk(
+                an,
+                cs,
+                *level,
+                *last,
+                state,
+                &mut steps,
+                &mut descend,
+                &mut visit,
+            );
+            analysed.fetch_add(count, Ordering::Relaxed);
+            out
+        }
+    };
+    // Small searches (n < 8) are faster on this thread than with a pool to wake; the result
+    // is the same either way.
+    let kept: Vec<Vec<(Score, Vec<Step>)>> = if n >= 8 {
+        items.par_iter().map(task).collect()
+    } else {
+        items.iter().map(task).collect()
+    };
     let p_star = best_p();
     let threshold = p_star - KEEP_WITHIN;
     let mut fold = Fold::new();

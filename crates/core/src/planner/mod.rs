@@ -899,7 +899,12 @@ impl ActionSet {
             };
             Ok(path)
         };
-        let chunk = pairs.len().div_ceil(rayon::current_num_threads()).max(6);
+        // Few pairs (n ≤ 7 places) are faster on this thread than with a pool to wake.
+        let chunk = if pairs.len() < 36 {
+            pairs.len().max(1)
+        } else {
+            pairs.len().div_ceil(rayon::current_num_threads()).max(6)
+        };
         let paths = {
             use rayon::prelude::*;
             pairs

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use thiserror::Error;
 
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, squared_distance_transform};
+use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 
 /// Errors of path planning.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -86,8 +86,7 @@ impl PlanningSpace {
         let r_cells = robot_radius / g.resolution();
         let limit = r_cells * r_cells + 1e-9;
         let passable = if r_cells > 0.0 {
-            let d2 = squared_distance_transform(g.width(), g.height(), &blocked);
-            d2.iter().map(|&d| d > limit).collect()
+            inflate(g.width(), g.height(), &blocked, limit)
         } else {
             blocked.iter().map(|b| !b).collect()
         };
@@ -252,6 +251,63 @@ impl PlanningSpace {
     }
 }
 
+/// `passable[k]`: no blocked cell centre lies within squared distance `limit` (in cells²) of
+/// cell k's centre — the same as `squared_distance_transform(…)[k] > limit`, computed by
+/// stamping the disc of offsets with di² + dj² ≤ limit, row span by row span, around every
+/// blocked cell with a 4-neighbour that is not blocked (or on the grid's edge). The nearest
+/// blocked cell of any free cell is such a cell: a blocked cell whose 4-neighbours are all
+/// blocked has one of them closer to the free cell.
+fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
+    let mut passable: Vec<bool> = blocked.iter().map(|b| !b).collect();
+    let r = limit.sqrt().floor() as usize;
+    // Half-width of the disc's row at vertical offset dj.
+    let half: Vec<usize> = (0..=r)
+        .map(|dj| {
+            let rest = limit - (dj * dj) as f64;
+            let mut hw = rest.max(0.0).sqrt().floor() as usize;
+            while ((hw + 1) * (hw + 1)) as f64 <= rest {
+                hw += 1;
+            }
+            while hw > 0 && (hw * hw) as f64 > rest {
+                hw -= 1;
+            }
+            hw
+        })
+        .collect();
+    for j in 0..h {
+        for i in 0..w {
+            let k = j * w + i;
+            if !blocked[k] {
+                continue;
+            }
+            let edge = i == 0
+                || j == 0
+                || i + 1 == w
+                || j + 1 == h
+                || !blocked[k - 1]
+                || !blocked[k + 1]
+                || !blocked[k - w]
+                || !blocked[k + w];
+            if !edge {
+                continue;
+            }
+            for dj in 0..=r {
+                let hw = half[dj];
+                let (lo, hi) = (i.saturating_sub(hw), (i + hw).min(w - 1));
+                if j + dj < h {
+                    let row = (j + dj) * w;
+                    passable[row + lo..=row + hi].fill(false);
+                }
+                if dj > 0 && j >= dj {
+                    let row = (j - dj) * w;
+                    passable[row + lo..=row + hi].fill(false);
+                }
+            }
+        }
+    }
+    passable
+}
+
 /// Labels the 4-connected regions of passable cells. With the no-corner-cutting rule of the
 /// searches, 8-connected moves connect exactly the 4-connected regions.
 fn label_components(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
@@ -276,4 +332,29 @@ fn label_components(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
         next += 1;
     }
     label
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::squared_distance_transform;
+
+    #[test]
+    fn inflation_matches_the_distance_transform() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..40 {
+            let (w, h) = (rng.random_range(1..40_usize), rng.random_range(1..40_usize));
+            let density = rng.random_range(0.0..0.3);
+            let blocked: Vec<bool> = (0..w * h)
+                .map(|_| rng.random_range(0.0..1.0) < density)
+                .collect();
+            for r in [0.5_f64, 1.0, 1.5, 2.0, 2.9, 6.0, 7.3] {
+                let limit = r * r + 1e-9;
+                let d2 = squared_distance_transform(w, h, &blocked);
+                let want: Vec<bool> = d2.iter().map(|&d| d > limit).collect();
+                assert_eq!(inflate(w, h, &blocked, limit), want, "{w}x{h} r {r}");
+            }
+        }
+    }
 }
