@@ -376,6 +376,12 @@ pub fn choose(
     params: &PlannerParams,
     search: Search,
 ) -> Choice {
+    fn run<A: Incremental>(an: &A, cs: &CandidateSteps, search: Search) -> Choice {
+        match search {
+            Search::Pruned => best_tree(an, cs),
+            Search::Full => best_tree_full(an, cs),
+        }
+    }
     let mut all = vec![Step::Wait { place: 0 }];
     let mut last_pairs = vec![0];
     last_pairs.extend_from_slice(order);
@@ -395,12 +401,6 @@ pub fn choose(
             .position(|&t| t == s)
             .expect("every step of the enumeration was prepared")
     });
-    fn run<A: Incremental>(an: &A, cs: &CandidateSteps, search: Search) -> Choice {
-        match search {
-            Search::Pruned => best_tree(an, cs),
-            Search::Full => best_tree_full(an, cs),
-        }
-    }
     match engine {
         Engine::Dtmc => {
             let an = DtmcAnalyser::new(&specs, params.actions.t_max);
@@ -751,7 +751,7 @@ fn rest_bounds<A: Incremental>(an: &A, cs: &CandidateSteps) -> Vec<Vec<Vec<f64>>
     let mut get = |c: usize| -> Vec<f64> { cache.entry(c).or_insert_with(|| an.solo(c)).clone() };
     let len = get(cs.w0).len();
     let mut out = vec![vec![Vec::new(); n + 1]; n + 1];
-    for level in 0..=n {
+    for (level, row) in out.iter_mut().enumerate() {
         // Children among the later places themselves: searches between them, their waits.
         let mut miss = vec![1.0; len];
         let mul = |u: &[f64], miss: &mut Vec<f64>| {
@@ -765,15 +765,22 @@ fn rest_bounds<A: Incremental>(an: &A, cs: &CandidateSteps) -> Vec<Vec<Vec<f64>>
                 mul(&get(cs.search[a][l]), &mut miss);
             }
         }
-        for last in 0..=level {
+        for (last, slot) in row.iter_mut().enumerate().take(level + 1) {
             let mut m = miss.clone();
             for l in level..n {
                 mul(&get(cs.search[last][l]), &mut m);
             }
-            out[level][last] = m.iter().map(|&x| 1.0 - x).collect();
+            *slot = m.iter().map(|&x| 1.0 - x).collect();
         }
     }
     out
+}
+
+/// What [`best_tree`] splits the enumeration into, in enumeration order: a tree above the split
+/// depth, or the subtree below a prefix (state, level, last, steps).
+enum Item<S> {
+    Tree(Score, Vec<Step>),
+    Task(S, usize, usize, Vec<Step>),
 }
 
 /// The best candidate by branch-and-bound, in parallel over prefixes: the same tree (and score)
@@ -821,10 +828,6 @@ pub fn best_tree<A: Incremental>(an: &A, cs: &CandidateSteps) -> Choice {
     };
     let best_p = || f64::from_bits(best_bits.load(Ordering::Relaxed));
     // Tasks: the subtrees at a fixed depth, in enumeration order, with the trees above them.
-    enum Item<S> {
-        Tree(Score, Vec<Step>),
-        Task(S, usize, usize, Vec<Step>),
-    }
     let depth = if n >= 10 { 4 } else { (n - 2).min(3) };
     let mut items: Vec<Item<A::State>> = Vec::new();
     {
@@ -1253,8 +1256,7 @@ mod tests {
     /// For every prefix node of the enumeration: p(prefix) + gain bound ≥ p of every tree of
     /// its subtree.
     fn check_bound<A: Incremental>(an: &A, cs: &CandidateSteps) {
-        let rest = rest_bounds(an, cs);
-        // Collect (prefix bound, subtree maximum) by walking every node.
+        // Check (prefix bound ≥ subtree maximum) at every node of the enumeration.
         fn max_below<A: Incremental>(
             an: &A,
             cs: &CandidateSteps,
@@ -1305,6 +1307,7 @@ mod tests {
             );
             best
         }
+        let rest = rest_bounds(an, cs);
         let root = an.root();
         max_below(an, cs, &rest, 0, 0, &root);
         let w0 = an.push(&root, cs.w0);

@@ -291,8 +291,7 @@ fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
             if !edge {
                 continue;
             }
-            for dj in 0..=r {
-                let hw = half[dj];
+            for (dj, &hw) in half.iter().enumerate() {
                 let (lo, hi) = (i.saturating_sub(hw), (i + hw).min(w - 1));
                 if j + dj < h {
                     let row = (j + dj) * w;
