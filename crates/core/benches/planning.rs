@@ -87,7 +87,9 @@ fn astar_across_the_map(bencher: divan::Bencher) {
 fn full_distance_field(bencher: divan::Bencher) {
     let c = &*CASE;
     let src = c.space.snap("start", c.start, 1.0, None).unwrap().cell;
-    let goal = c.space.geometry().index_of(c.goal).unwrap();
+    // The goal fitted to the space as A* fits it (on the synthetic map it lies in a shelf).
+    let region = c.space.component(src);
+    let goal = c.space.snap("goal", c.goal, 1.0, Some(region)).unwrap().cell;
     bencher.bench_local(|| {
         let f = DistanceField::compute(&c.space, src);
         let d = f.distance_m(goal).unwrap();
