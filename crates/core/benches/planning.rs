@@ -89,7 +89,11 @@ fn full_distance_field(bencher: divan::Bencher) {
     let src = c.space.snap("start", c.start, 1.0, None).unwrap().cell;
     // The goal fitted to the space as A* fits it (on the synthetic map it lies in a shelf).
     let region = c.space.component(src);
-    let goal = c.space.snap("goal", c.goal, 1.0, Some(region)).unwrap().cell;
+    let goal = c
+        .space
+        .snap("goal", c.goal, 1.0, Some(region))
+        .unwrap()
+        .cell;
     bencher.bench_local(|| {
         let f = DistanceField::compute(&c.space, src);
         let d = f.distance_m(goal).unwrap();

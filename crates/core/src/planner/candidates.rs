@@ -447,8 +447,9 @@ pub trait Incremental: Sync {
     /// its return completes within the time index `q` of [`Self::gain_bound`] (one value for
     /// an analyser that only bounds at the horizon).
     fn solo(&self, child: usize) -> Vec<f64>;
-    /// An upper bound on what any extension of `s` can add to p_s,T(t_max) when every later
-    /// child `c` has `solo(c) ≤ 1 − Π(1 − solo(c))`-type success curve `u` (see [`best_tree`]).
+    /// An upper bound on what any extension of `s` can add to p_s,T(t_max), given `u`: the
+    /// elementwise `1 − Π(1 − solo(d))` over every child d that may follow (see
+    /// [`best_tree`]).
     fn gain_bound(&self, s: &Self::State, u: &[f64]) -> f64;
 }
 
@@ -801,9 +802,9 @@ enum Item<S> {
 ///
 /// The schedule engine evaluates this on the grid (Σ_j start[j]·u_R[K − j]); the dtmc engine
 /// uses s_d(t_max), P(τ_1 ≤ t_max)·u_R. A subtree is pruned when p(prefix) + bound is below the
-/// best p_s,T(t_max) found so far minus 1e-9 ([`KEEP_WITHIN`]).
+/// best p_s,T(t_max) found so far minus 1e-9.
 ///
-/// **The same choice.** The ranking (see [`better`]) compares with a tolerance, so it is not a
+/// **The same choice.** The ranking (p_s,T(t_max), then μ_T, then fewer leaves) compares with a tolerance, so it is not a
 /// total order, and the choice is a fold in enumeration order. Every tree with p ≥ p* − 1e-9
 /// (p* the largest p) is analysed and kept, in enumeration order (tasks are joined in order);
 /// the fold over them equals the fold over all trees when the first kept tree and every best

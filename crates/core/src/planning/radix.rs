@@ -56,6 +56,29 @@ impl MonotoneQueue {
             .min()
     }
 
+    /// Pops an item of the smallest key if that key is at most `until` (one scan).
+    #[inline]
+    pub(crate) fn pop_at_most(&mut self, until: u32) -> Option<(u32, u32)> {
+        if self.len == 0 {
+            return None;
+        }
+        let mut best: Option<(usize, u32)> = None;
+        for (i, (_, q)) in self.queues.iter().enumerate() {
+            if let Some(&(k, _)) = q.front()
+                && best.is_none_or(|(_, bk)| k < bk)
+            {
+                best = Some((i, k));
+            }
+        }
+        let (i, k) = best?;
+        if k > until {
+            return None;
+        }
+        self.last = k;
+        self.len -= 1;
+        self.queues[i].1.pop_front()
+    }
+
     /// Pops an item of the smallest key.
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(u32, u32)> {

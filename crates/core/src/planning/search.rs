@@ -308,11 +308,7 @@ fn dijkstra_run(
     until: u32,
 ) {
     let table = moves(w);
-    while let Some(c) = heap.peek_key() {
-        if c > until {
-            break;
-        }
-        let (c, k) = heap.pop().expect("peeked");
+    while let Some((c, k)) = heap.pop_at_most(until) {
         let k = k as usize;
         if c > cost[k] {
             continue;
