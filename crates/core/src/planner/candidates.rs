@@ -800,7 +800,7 @@ enum Item<S> {
 /// p(extension) − p(prefix) ≤ E[1{τ_1 ≤ t_max} · (1 − Π_{d ∈ R}(1 − s_d(t_max − τ_1)))]
 /// ```
 ///
-/// The schedule engine evaluates this on the grid (Σ_j start[j]·u_R[K − j]); the dtmc engine
+/// The schedule engine evaluates this on the grid (`Σ_j start[j]·u_R[K − j]`); the dtmc engine
 /// uses s_d(t_max), P(τ_1 ≤ t_max)·u_R. A subtree is pruned when p(prefix) + bound is below the
 /// best p_s,T(t_max) found so far minus 1e-9.
 ///
