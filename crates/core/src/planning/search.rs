@@ -174,17 +174,16 @@ impl AStar {
                 break;
             }
             let gk = self.g[k];
-            let (g, parent, touched, heap, closed) = (
+            let (g, parent, touched, heap) = (
                 &mut self.g,
                 &mut self.parent,
                 &mut self.touched,
                 &mut self.heap,
-                &self.closed,
             );
+            // No check of `closed[n]`: the octile heuristic is consistent for these integer
+            // costs, so a closed neighbour already has its optimal g ≤ gk + c and is never
+            // updated (the same search, one load fewer per neighbour).
             for_neighbours(passable, &table, k, |n, c| {
-                if closed[n] {
-                    return;
-                }
                 let ng = gk + c;
                 if ng < g[n] {
                     if g[n] == UNREACHED {
