@@ -592,7 +592,9 @@ pub struct Choice {
     pub score: Score,
     /// Number of candidate trees it was chosen from (2·3ⁿ − 1, pruned ones included).
     pub candidates: usize,
-    /// Number of trees actually analysed (pushed); equals `candidates` without pruning.
+    /// Number of trees actually analysed (pushed); equals `candidates` without pruning. With
+    /// pruning it depends on how soon the threads found good trees, so it may vary between
+    /// runs (the choice does not).
     pub analysed: usize,
 }
 
@@ -1074,6 +1076,32 @@ mod tests {
             let s: f64 = w.iter().sum();
             assert!((s - 1.0).abs() < 1e-12, "a = {a}: {s}");
         }
+    }
+
+    #[test]
+    fn the_jump_count_stops_where_the_exact_poisson_tail_is_negligible() {
+        // One child with sojourn 1/Λ: Λ·t_max = 0.75·200 = 150.
+        let c = exp_child(0.5, 0.75, 0.75, None);
+        let an = DtmcAnalyser::new(std::slice::from_ref(&c), 200.0);
+        let n = an.jumps();
+        let a = 150.0_f64;
+        // The exact tail Σ_{k > n} e^{−a} a^k/k!, by the ratio series from w_n.
+        let ln_fact: f64 = (2..=n).map(|k| (k as f64).ln()).sum();
+        let w_n = (-a + n as f64 * a.ln() - ln_fact).exp();
+        let (mut term, mut tail) = (w_n, 0.0);
+        for k in n + 1..n + 400 {
+            term *= a / k as f64;
+            tail += term;
+        }
+        assert!(tail <= POISSON_TOLERANCE, "tail {tail:e} after {n} jumps");
+        // The old cut-off ran to a + 40√a + 50 = 690 jumps; about a + 9√a suffice.
+        assert!(n < 150 + 10 * 13, "{n} jumps");
+        let ln_fact_prev: f64 = (2..n - 1).map(|k| (k as f64).ln()).sum();
+        let w_prev = (-a + (n - 2) as f64 * a.ln() - ln_fact_prev).exp();
+        assert!(
+            w_prev > POISSON_TOLERANCE * 0.1,
+            "two jumps fewer would do: {w_prev:e}"
+        );
     }
 
     #[test]
