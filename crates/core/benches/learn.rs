@@ -3,15 +3,17 @@
 //! million track points in seconds").
 //!
 //! `cargo bench -p person-search-core --bench learn`. Fixed seed; every run checks the number of
-//! counted events and the observed cell-seconds against the values of the first run.
+//! counted events and the observed cell-seconds (for the found-person layer: its statistics)
+//! against the values of the first run.
 
 use std::sync::LazyLock;
 
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::{
-    LearnParams, LearnStats, ModelParams, PeopleModel, Pose, TrackPoint, free_cells,
-    learn_from_robot,
+    FoundParams, FoundStats, LearnParams, LearnStats, ModelParams, PeopleModel, Pose, TrackPoint,
+    free_cells, learn_found_from_robot, learn_from_robot,
 };
+use person_search_core::sight::{Sight, Sightlines};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -21,6 +23,8 @@ struct Case {
     poses: Vec<Pose>,
     tracks: Vec<TrackPoint>,
     expected: LearnStats,
+    sight: Sightlines,
+    expected_found: FoundStats,
 }
 
 fn build() -> Case {
@@ -95,12 +99,26 @@ fn build() -> Case {
         &mut |_, _| {},
     )
     .unwrap();
+    let sight = Sightlines::new(&map, Sight::Walls);
+    let mut f = model.clone();
+    let expected_found = learn_found_from_robot(
+        &mut f,
+        &sight,
+        &free,
+        &poses,
+        &tracks,
+        &LearnParams::default(),
+        &FoundParams::default(),
+    )
+    .unwrap();
     Case {
         model,
         free,
         poses,
         tracks,
         expected,
+        sight,
+        expected_found,
     }
 }
 
@@ -125,6 +143,30 @@ fn learn_day_of_logs(bencher: divan::Bencher) {
             assert_eq!(st.counted_events, c.expected.counted_events);
             assert_eq!(st.cell_seconds, c.expected.cell_seconds);
             assert!(st.counted_events > 10_000 && st.steps == 86_400);
+            model
+        });
+}
+
+/// The found-person layer from the same day of logs (virtual observers for waiting and for
+/// searching in eight headings, `docs/found-model.md`).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn learn_found_layer_day_of_logs(bencher: divan::Bencher) {
+    let c = &*CASE;
+    bencher
+        .with_inputs(|| c.model.clone())
+        .bench_local_values(|mut model| {
+            let st = learn_found_from_robot(
+                &mut model,
+                &c.sight,
+                &c.free,
+                &c.poses,
+                &c.tracks,
+                &LearnParams::default(),
+                &FoundParams::default(),
+            )
+            .unwrap();
+            assert_eq!(st, c.expected_found);
+            assert!(st.arrivals > 100.0 && st.search_finds > 1000.0);
             model
         });
 }
