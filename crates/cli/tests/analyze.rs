@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use crate::util::{assert_clean_failure, run};
+use crate::util::{assert_clean_failure, run, s};
 
 const SEQ2: &str = r#"{"type": "sequence", "children": [
   {"type": "action", "name": "A1", "p_success": 0.8, "mu": 0.1, "nu": 0.5},
@@ -136,7 +136,9 @@ fn analyze_text_summary() {
     let r = run(&["analyze", p.to_str().unwrap()]);
     assert_eq!(r.code, Some(0), "{r:?}");
     assert!(
-        r.stdout.contains("3 leaves, 2 control nodes"),
+        r.stdout.contains(
+            "3 leaves as written, returns included, 1 of them a condition; 2 control nodes"
+        ),
         "{}",
         r.stdout
     );
@@ -146,7 +148,12 @@ fn analyze_text_summary() {
         "{}",
         r.stdout
     );
-    assert!(r.stdout.contains("(root)"), "{}", r.stdout);
+    // One set of root numbers: the root is not repeated in the table of control nodes.
+    assert!(!r.stdout.contains("(root)"), "{}", r.stdout);
+    assert_eq!(
+        r.stdout.lines().filter(|l| l.starts_with("root:")).count(),
+        1
+    );
     assert!(r.stdout.contains("children[0]"), "{}", r.stdout);
     assert!(r.stdout.contains("engine:  dtmc"), "{}", r.stdout);
 }
@@ -199,4 +206,138 @@ fn analyze_bad_flags_and_inputs() {
     let empty = write(&dir, "empty.json", "");
     let r = run(&["analyze", empty.to_str().unwrap()]);
     assert_clean_failure(&r, &["empty.json: invalid JSON"]);
+}
+
+/// `analyze plan.json` reads the whole plan file and reproduces the plan's own predictions:
+/// `--engine dtmc` its `prediction`, `--engine schedule` its `exact` (from `true_laws`), in
+/// p_s,T(t_max), the whole curve and the mean time to success; it prints one set of root
+/// numbers and counts the leaves of the tree as written.
+#[test]
+fn analyze_plan_json_reproduces_prediction_and_exact() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model) = crate::plan::small_world(dir.path());
+    let out = dir.path().join("out");
+    let r = run(&[
+        "plan",
+        "--map",
+        s(&map),
+        "--model",
+        s(&model),
+        "--out",
+        s(&out),
+        "--at",
+        "2.5,2.5",
+        "--bin",
+        "9",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let plan_path = out.join("plan.json");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan_path).unwrap()).unwrap();
+    let children = plan["tree"]["children"][0]["children"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert!(children >= 2, "{children}");
+    for (engine, key) in [("dtmc", "prediction"), ("schedule", "exact")] {
+        let v = json(&["analyze", s(&plan_path), "--engine", engine, "--json"]);
+        assert_eq!(v["input"], "plan");
+        assert_eq!(v["routed"], true);
+        assert_eq!(v["leaves"], children + 1, "the children and the return");
+        assert_eq!(v["engine"]["name"], plan[key]["engine"]);
+        let want = plan[key]["p_success_at_t_max"].as_f64().unwrap();
+        assert!(
+            close(&v["engine"]["p_success_at_t_max"], want, 1e-9),
+            "{engine}: {} vs {want}",
+            v["engine"]["p_success_at_t_max"]
+        );
+        let want_curve = plan[key]["p_success"].as_array().unwrap();
+        let got_curve = v["curve"]["p_success"].as_array().unwrap();
+        assert_eq!(got_curve.len(), want_curve.len(), "{engine}");
+        for (k, (g, w)) in got_curve.iter().zip(want_curve).enumerate() {
+            assert!(
+                close(g, w.as_f64().unwrap(), 1e-9),
+                "{engine} at {k}: {g} vs {w}"
+            );
+        }
+        let want = plan[key]["mean_time_to_success"].as_f64().unwrap();
+        assert!(
+            close(&v["engine"]["mtts"], want, 1e-9),
+            "{engine}: {} vs {want}",
+            v["engine"]["mtts"]
+        );
+        assert!(
+            close(&v["root"]["mtts"], want, 1e-9),
+            "{engine}: {} vs {want}",
+            v["root"]["mtts"]
+        );
+        // The table's root node is the routed chain's, as the root is.
+        if engine == "dtmc" {
+            assert_eq!(v["nodes"][0]["path"], "");
+            assert!(
+                close(&v["nodes"][0]["mtts"], want, 1e-9),
+                "{}",
+                v["nodes"][0]
+            );
+            assert!(close(
+                &v["nodes"][0]["p_success"],
+                v["root"]["p_success"].as_f64().unwrap(),
+                1e-12
+            ));
+        }
+        // Text: one root line, one MTTS, the leaves as written.
+        let r = run(&["analyze", s(&plan_path), "--engine", engine]);
+        assert_eq!(r.code, Some(0), "{r:?}");
+        assert_eq!(
+            r.stdout.lines().filter(|l| l.starts_with("root:")).count(),
+            1,
+            "{}",
+            r.stdout
+        );
+        let mtts_lines = r
+            .stdout
+            .lines()
+            .filter(|l| l.contains("MTTS") && !l.contains("MTTS [s]"))
+            .count();
+        assert_eq!(mtts_lines, 1, "{}", r.stdout);
+        assert!(!r.stdout.contains("(root)"), "{}", r.stdout);
+        let leaves = format!(
+            "the plan's tree; {} leaves as written, returns included",
+            children + 1
+        );
+        assert!(r.stdout.contains(&leaves), "{}", r.stdout);
+        assert!(
+            r.stdout.contains(&format!("engine:  {engine} ")),
+            "{}",
+            r.stdout
+        );
+    }
+}
+
+#[test]
+fn analyze_rejects_files_that_are_neither_tree_nor_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(
+        &dir,
+        "model.json",
+        r#"{"schema": "person-search/model/2", "cells": []}"#,
+    );
+    let r = run(&["analyze", s(&model)]);
+    assert_clean_failure(
+        &r,
+        &["model.json: schema \"person-search/model/2\" is not a plan"],
+    );
+    let plan = write(&dir, "plan.json", r#"{"schema": "person-search/plan/1"}"#);
+    let r = run(&["analyze", s(&plan)]);
+    assert_clean_failure(&r, &["plan.json: tree: missing"]);
+    let plan = write(
+        &dir,
+        "plan2.json",
+        r#"{"schema": "person-search/plan/1", "tree": {"type": "sequence", "children": [
+            {"type": "action", "name": "a", "p_success": 1.5, "mu": 1, "nu": 1}]}}"#,
+    );
+    let r = run(&["analyze", s(&plan)]);
+    assert_clean_failure(&r, &["plan2.json: tree.children[0].p_success"]);
 }

@@ -7,7 +7,13 @@
 //! Fallback child with the return distance and tuple that follow that child's success (SPEC §4);
 //! its own tuple is that of the success-weighted mean return distance, so that a reader that
 //! ignores `routes` still sees a sensible plain tree. `person-search analyze` honours `routes`.
+//!
+//! The leaves' tuples are what the `dtmc` engines analyse; `true_laws` holds what the exact
+//! `schedule` engine analyses: every Fallback child's and every routed return's true law on the
+//! time grid (per-step success and failure probabilities), so that `person-search analyze
+//! plan.json --engine schedule` reproduces `exact` from the file alone.
 
+use person_search_core::actions::StepLaw;
 use person_search_core::actions::{ActionParams, ReturnAction, Tuple};
 use person_search_core::planner::candidates::PathStats;
 use person_search_core::planner::{Plan, Step, Timings};
@@ -110,6 +116,9 @@ pub struct PlanJson {
     pub order: Vec<String>,
     /// The tree (SPEC §10 form with parameters).
     pub tree: Value,
+    /// The true laws on the time grid of the tree's Fallback children and of their routed
+    /// returns (see [`true_laws_json`]).
+    pub true_laws: Value,
     /// The strategy engine's prediction.
     pub prediction: PredictionJson,
     /// The exact (`schedule`) prediction of the same tree.
@@ -222,6 +231,23 @@ pub fn tree_json(plan: &Plan) -> Value {
     })
 }
 
+fn step_law_json(law: &StepLaw) -> Value {
+    json!({"success_pmf": law.success, "failure_pmf": law.failure})
+}
+
+/// The true laws of a plan's tree: `{"dt", "children": [...], "returns": [...]}`, one entry per
+/// Fallback child in order and one per routed return (the return after that child's success),
+/// each `{"success_pmf", "failure_pmf"}`: the probabilities that the action ends with that
+/// outcome in step d, i.e. in (t_{d−1}, t_d] of its local time, t_d = d·dt (d = 0: at once).
+pub fn true_laws_json(plan: &Plan) -> Value {
+    let specs = plan.child_specs();
+    json!({
+        "dt": plan.actions.params().dt,
+        "children": specs.iter().map(|c| step_law_json(&c.law)).collect::<Vec<_>>(),
+        "returns": specs.iter().map(|c| step_law_json(&c.ret_law)).collect::<Vec<_>>(),
+    })
+}
+
 /// Builds `plan.json`.
 pub fn plan_json(
     plan: &Plan,
@@ -261,6 +287,7 @@ pub fn plan_json(
             .map(|&k| plan.actions.places[k].id.clone())
             .collect(),
         tree: tree_json(plan),
+        true_laws: true_laws_json(plan),
         prediction: PredictionJson::new(prediction),
         exact: PredictionJson::new(exact),
         candidates: plan.candidates,

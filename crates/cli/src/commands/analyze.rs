@@ -1,18 +1,29 @@
-//! `person-search analyze`: a tree of SBT tuples through one of the analysis engines
-//! (SPEC §6, §10).
+//! `person-search analyze`: a tree of SBT tuples, or a whole `plan.json`, through one of the
+//! analysis engines.
 //!
-//! `root` and `nodes` are the SBT composition (Lemma 9.2 / closed forms, SBT-MATH §3) of the
-//! leaves' tuples, the same for every engine; `engine` and `curve` are what the chosen engine
-//! computes (for `schedule` and `montecarlo` the mean times are those of the leaves' true laws).
+//! The input is either tree JSON (`sequence` / `fallback` nodes with `children`, `action` and
+//! `condition` leaves with `p_success`, `mu`, `nu`) or a `plan.json`
+//! (`"schema": "person-search/plan/1"`), whose `tree` is analysed. A plan's return leaf carries
+//! `routes` (the return that follows each Fallback child's success); they are honoured, so the
+//! analysis is of the routed chain the planner analysed and reproduces the plan's `prediction`
+//! (`--engine dtmc`) and `exact` (`--engine schedule`).
+//!
+//! `root`, `engine` and `curve` are what the chosen engine computes for the whole tree (for
+//! `dtmc` and `dtmc-exact` the root's tuple is the SBT composition of the leaves' tuples, for
+//! `schedule` the leaves' true conditional means, for `montecarlo` the sample estimates).
+//! `nodes` are the SBT tuple composition (closed forms) of every control node, the same for
+//! every engine; for a routed plan tree the root node's entry is that of the routed chain, not
+//! the plain tree's (whose return leaf only carries the success-weighted mean return).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
+use person_search_io::plan_file::PLAN_SCHEMA;
 use person_search_sbt::json::{parse_tree, tree_from_value};
 use person_search_sbt::{
-    Analysis, Averaging, Composition, Engine, LeafLaw, MonteCarloOptions, TimeGrid, Tuple, analyze,
-    compose, mu_t,
+    Analysis, Averaging, Composition, Engine, GridLaw, Law, LeafLaw, MonteCarloOptions, TimeGrid,
+    Tuple, analyze, compose, mu_t,
 };
 use person_search_sbt::{Flat, Tree};
 use serde::Serialize;
@@ -37,7 +48,9 @@ pub enum EngineArg {
 /// `person-search analyze`
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// The tree JSON file (SPEC §10).
+    /// A tree JSON file (`sequence`/`fallback` nodes with `children`; `action`/`condition`
+    /// leaves with `p_success`, `mu`, `nu`), or a plan.json written by `plan` (its tree is
+    /// analysed with the return routed by which child succeeded).
     pub tree: PathBuf,
     /// The analysis engine.
     #[arg(long, value_enum, default_value_t = EngineArg::Dtmc)]
@@ -134,7 +147,14 @@ struct CurveOut {
 struct Report {
     schema: &'static str,
     tree: String,
+    /// `tree` (tree JSON) or `plan` (a plan.json's tree).
+    input: &'static str,
+    /// Leaves of the tree as written, returns included (a routed return counts once).
     leaves: usize,
+    /// Of [`Report::leaves`], the `condition` leaves.
+    conditions: usize,
+    /// Whether the return is routed by which Fallback child succeeded (a plan's tree).
+    routed: bool,
     t_max: f64,
     dt: f64,
     root: Stats,
@@ -207,6 +227,7 @@ fn engine_out(analysis: &Analysis, mu_t: Option<f64>) -> EngineOut {
 /// or `None` for any other tree.
 fn routed(
     tree: &Tree<person_search_sbt::JsonLeaf>,
+    return_laws: Option<&[Pmfs]>,
 ) -> Result<Option<Flat<person_search_sbt::JsonLeaf>>> {
     let Tree::Sequence(top) = tree else {
         return Ok(None);
@@ -250,14 +271,174 @@ fn routed(
                 leaf.insert(key.into(), v.clone());
             }
         }
-        let Tree::Leaf(r) = tree_from_value(&serde_json::Value::Object(leaf))
+        let Tree::Leaf(mut r) = tree_from_value(&serde_json::Value::Object(leaf))
             .map_err(|e| anyhow!("children[1].routes[{k}]: {e}"))?
         else {
             bail!("children[1].routes[{k}]: expected a leaf");
         };
+        if let Some(laws) = return_laws {
+            let law = laws.get(k).ok_or_else(|| {
+                anyhow!(
+                    "true_laws.returns: {} laws for {} routes (expected one per route)",
+                    laws.len(),
+                    routes.len()
+                )
+            })?;
+            r.law = law
+                .upgrade(&r.law)
+                .map_err(|e| anyhow!("true_laws.returns[{k}]: {e}"))?;
+        }
         pairs.push((c.clone(), r));
     }
     Ok(Some(Flat::fallback_with_returns(pairs)?))
+}
+
+/// One action's true law on the time grid, as plan.json's `true_laws` holds it.
+#[derive(Debug, Clone)]
+struct Pmfs {
+    dt: f64,
+    success: Vec<f64>,
+    failure: Vec<f64>,
+}
+
+impl Pmfs {
+    /// The leaf law with this true law and the old law's SBT tuple (a condition stays one).
+    fn upgrade(&self, old: &Law) -> Result<Law> {
+        if matches!(old, Law::Condition(_)) {
+            return Ok(old.clone());
+        }
+        Ok(Law::Grid(
+            GridLaw::from_pmfs(self.dt, self.success.clone(), self.failure.clone())?
+                .with_tuple(old.tuple()),
+        ))
+    }
+}
+
+/// plan.json's `true_laws`: the Fallback children's and the routed returns' true laws.
+#[derive(Debug, Clone)]
+struct TrueLaws {
+    children: Vec<Pmfs>,
+    returns: Vec<Pmfs>,
+}
+
+fn pmfs_list(v: &serde_json::Value, key: &str, dt: f64) -> Result<Vec<Pmfs>> {
+    let list = v
+        .get(key)
+        .and_then(serde_json::Value::as_array)
+        .ok_or_else(|| anyhow!("true_laws.{key}: expected a list of laws"))?;
+    list.iter()
+        .enumerate()
+        .map(|(k, law)| {
+            let pmf = |name: &str| -> Result<Vec<f64>> {
+                law.get(name)
+                    .and_then(serde_json::Value::as_array)
+                    .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect())
+                    .ok_or_else(|| {
+                        anyhow!("true_laws.{key}[{k}].{name}: expected a list of probabilities")
+                    })
+            };
+            Ok(Pmfs {
+                dt,
+                success: pmf("success_pmf")?,
+                failure: pmf("failure_pmf")?,
+            })
+        })
+        .collect()
+}
+
+impl TrueLaws {
+    fn from_value(v: &serde_json::Value) -> Result<Self> {
+        let dt = v
+            .get("dt")
+            .and_then(serde_json::Value::as_f64)
+            .ok_or_else(|| anyhow!("true_laws.dt: expected the grid step in seconds"))?;
+        Ok(Self {
+            children: pmfs_list(v, "children", dt)?,
+            returns: pmfs_list(v, "returns", dt)?,
+        })
+    }
+
+    /// Gives the Fallback children of a plan's `Sequence(Fallback(...), return)` their true laws.
+    fn apply(&self, tree: &mut Tree<person_search_sbt::JsonLeaf>) -> Result<()> {
+        let Tree::Sequence(top) = tree else {
+            bail!("true_laws: the tree is not a plan's Sequence(Fallback(...), return)");
+        };
+        let Some(Tree::Fallback(children)) = top.first_mut() else {
+            bail!("true_laws: the tree is not a plan's Sequence(Fallback(...), return)");
+        };
+        if children.len() != self.children.len() || children.len() != self.returns.len() {
+            bail!(
+                "true_laws: {} children and {} returns for {} fallback children (expected one each)",
+                self.children.len(),
+                self.returns.len(),
+                children.len()
+            );
+        }
+        for (k, (child, law)) in children.iter_mut().zip(&self.children).enumerate() {
+            let Tree::Leaf(leaf) = child else {
+                bail!("tree.children[0].children[{k}]: a routed return needs leaf children");
+            };
+            leaf.law = law
+                .upgrade(&leaf.law)
+                .map_err(|e| anyhow!("true_laws.children[{k}]: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// What the input file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Input {
+    /// Tree JSON.
+    Tree,
+    /// A plan.json; its `tree` member is the tree.
+    Plan,
+}
+
+/// Reads tree JSON or a plan.json. Error paths inside a plan's tree start with `tree.`.
+fn read_input(text: &str) -> Result<(Input, Tree<person_search_sbt::JsonLeaf>, Option<TrueLaws>)> {
+    let value: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        // The tree parser words JSON syntax errors as the rest of the tree errors.
+        Err(_) => return Ok((Input::Tree, parse_tree(text)?, None)),
+    };
+    let schema = value
+        .as_object()
+        .filter(|o| !o.contains_key("type"))
+        .and_then(|o| o.get("schema"));
+    let Some(schema) = schema else {
+        return Ok((Input::Tree, tree_from_value(&value)?, None));
+    };
+    if schema.as_str() != Some(PLAN_SCHEMA) {
+        bail!(
+            "schema {schema} is not a plan (expected tree JSON or a plan.json with \"schema\": \"{PLAN_SCHEMA}\")"
+        );
+    }
+    let tree = value
+        .get("tree")
+        .ok_or_else(|| anyhow!("tree: missing (a plan.json holds its tree in `tree`)"))?;
+    let mut tree = tree_from_value(tree).map_err(|e| anyhow!("{}", in_plan(&e.to_string())))?;
+    // Plans written before `true_laws` existed carry only the tuples.
+    let laws = match value.get("true_laws") {
+        Some(v) => {
+            let laws = TrueLaws::from_value(v)?;
+            laws.apply(&mut tree)?;
+            Some(laws)
+        }
+        None => None,
+    };
+    Ok((Input::Plan, tree, laws))
+}
+
+/// Prefixes a tree-relative error path (`children[0]...: ...`) with the plan's `tree`.
+fn in_plan(message: &str) -> String {
+    if message.starts_with("children") {
+        format!("tree.{message}")
+    } else if message.starts_with("true_laws") {
+        message.to_owned()
+    } else {
+        format!("tree: {message}")
+    }
 }
 
 /// Runs `person-search analyze`.
@@ -265,18 +446,38 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let (grid, engine) = check_flags(a)?;
     let text = std::fs::read_to_string(&a.tree)
         .with_context(|| format!("cannot read {}", a.tree.display()))?;
-    let tree = parse_tree(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
-    let (plain_root, nodes) = compose(&tree, Composition::ClosedForm)?;
-    // A plan's tree (plan.json) routes the return by which child succeeded (SPEC §4): honour
-    // its `routes` so that the analysis reproduces the plan's prediction.
-    let (flat, root) = match routed(&tree).map_err(|e| anyhow!("{}: {e}", a.tree.display()))? {
+    let (input, tree, laws) =
+        read_input(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
+    let (_, mut nodes) = compose(&tree, Composition::ClosedForm)?;
+    // A plan's tree routes the return by which child succeeded: honour its `routes` so that
+    // the analysis reproduces the plan's prediction. The plain composition of such a tree
+    // uses the return leaf's own tuple (the success-weighted mean return) for every child, so
+    // its root differs from the routed chain's; report the routed chain's root instead.
+    let return_laws = laws.as_ref().map(|l| l.returns.as_slice());
+    let routed_flat = routed(&tree, return_laws).map_err(|e| {
+        let m = e.to_string();
+        anyhow!(
+            "{}: {}",
+            a.tree.display(),
+            if input == Input::Plan { in_plan(&m) } else { m }
+        )
+    })?;
+    let is_routed = routed_flat.is_some();
+    let flat = match routed_flat {
         Some(flat) => {
-            let root = person_search_sbt::flat_tuple(&flat);
-            (flat, root)
+            if let Some(root_node) = nodes.first_mut() {
+                root_node.tuple = person_search_sbt::flat_tuple(&flat);
+            }
+            flat
         }
-        None => (tree.flatten()?, plain_root),
+        None => tree.flatten()?,
     };
     let analysis = analyze(&flat, &grid, engine)?;
+    let leaves = tree.leaves();
+    let conditions = leaves
+        .iter()
+        .filter(|l| matches!(l.law, Law::Condition(_)))
+        .count();
     let mu_t = match engine {
         Engine::Dtmc | Engine::DtmcExact => mu_t(
             &flat,
@@ -290,10 +491,16 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let report = Report {
         schema: "person-search/analysis/1",
         tree: a.tree.display().to_string(),
-        leaves: flat.len(),
+        input: match input {
+            Input::Tree => "tree",
+            Input::Plan => "plan",
+        },
+        leaves: leaves.len(),
+        conditions,
+        routed: is_routed,
         t_max: grid.t_max(),
         dt: grid.dt(),
-        root: Stats::from(&root),
+        root: Stats::from(&analysis.tuple),
         nodes: nodes
             .iter()
             .map(|n| Node {
@@ -320,18 +527,26 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
 }
 
 fn print_text(r: &Report, path: &Path) {
+    let what = if r.input == "plan" {
+        "the plan's tree; "
+    } else {
+        ""
+    };
+    let conditions = match r.conditions {
+        0 => String::new(),
+        1 => ", 1 of them a condition".to_owned(),
+        k => format!(", {k} of them conditions"),
+    };
+    let routed = if r.routed {
+        "; the return routed by which child succeeded"
+    } else {
+        ""
+    };
     println!(
-        "tree:    {} ({} leaves, {} control nodes)",
+        "tree:    {} ({what}{} leaves as written, returns included{conditions}; {} control nodes{routed})",
         path.display(),
         r.leaves,
         r.nodes.len()
-    );
-    println!(
-        "root:    p_success {:.6}  p_failure {:.6}  MTTS {} s  MTTF {} s  (SBT composition)",
-        r.root.p_success,
-        r.root.p_failure,
-        fmt_time(r.root.mtts),
-        fmt_time(r.root.mttf)
     );
     let e = &r.engine;
     let se = |x: Option<f64>| x.map_or_else(String::new, |s| format!(" ± {s:.6}"));
@@ -347,34 +562,40 @@ fn print_text(r: &Report, path: &Path) {
     );
     let k = r.curve.p_success.len() - 1;
     println!(
-        "         p_success(t_max) {:.6}{}  p_failure(t_max) {:.6}{}",
+        "root:    p_success(t_max) {:.6}{}  p_failure(t_max) {:.6}{}",
         e.p_success_at_t_max,
         se(r.curve.se_success.as_ref().map(|v| v[k])),
         e.p_failure_at_t_max,
         se(r.curve.se_failure.as_ref().map(|v| v[k]))
     );
+    let model = match e.name {
+        "dtmc" | "dtmc-exact" => "SBT tuple composition",
+        "schedule" => "the leaves' true laws",
+        _ => "sample estimates",
+    };
     println!(
-        "         mean time to success {} s{}  mean time to failure {} s{}",
+        "         p_success {:.6}{}  p_failure {:.6}  MTTS {} s{}  MTTF {} s{}  (no horizon; {}: {model})",
+        e.p_success,
+        se(e.p_success_se),
+        e.p_failure,
         fmt_time(e.mtts),
         se(e.mtts_se),
         fmt_time(e.mttf),
-        se(e.mttf_se)
+        se(e.mttf_se),
+        e.name
     );
-    if !r.nodes.is_empty() {
-        println!("nodes:");
+    if r.nodes.len() > 1 {
+        println!(
+            "control nodes below the root (SBT tuple composition, the same for every engine):"
+        );
         println!(
             "  {:<28} {:<9} {:>10} {:>10} {:>10} {:>10}",
             "path", "type", "p_success", "p_failure", "MTTS [s]", "MTTF [s]"
         );
-        for n in &r.nodes {
-            let p = if n.path.is_empty() {
-                "(root)"
-            } else {
-                n.path.as_str()
-            };
+        for n in r.nodes.iter().filter(|n| !n.path.is_empty()) {
             println!(
                 "  {:<28} {:<9} {:>10.6} {:>10.6} {:>10} {:>10}",
-                p,
+                n.path,
                 n.kind,
                 n.stats.p_success,
                 n.stats.p_failure,

@@ -1,4 +1,5 @@
-//! `person-search world demo`: the built-in demo world and its patrol logs (SPEC §11).
+//! `person-search world demo`: the built-in demo world (a university ground floor, its people
+//! and a patrolling robot) and its patrol logs, as `demo` uses them.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
