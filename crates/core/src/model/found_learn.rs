@@ -26,6 +26,8 @@
 
 use std::collections::HashMap;
 
+use rayon::prelude::*;
+
 use super::PeopleModel;
 use super::field::for_each_disc_row;
 use super::found::{FoundLayer, FoundParams, HEADINGS, heading_vector};
@@ -569,67 +571,79 @@ fn count(
         }
     }
     let reach = r + f.speed * h;
-    let mut cands: Vec<usize> = Vec::new();
-    for tr in &tracks {
-        let (ta, tb) = (tr.first as f64 * dt, tr.last() as f64 * dt);
-        // Passes whose counting window [u_c − h, u_c + h] overlaps the track.
-        let k_lo = step_of(ta - h - 0.5 * ds);
-        let k_hi = step_of(tb + h);
-        for k in k_lo..=k_hi {
-            let uc = (k as f64 + 0.5) * ds;
-            let (m_lo, m_hi) = (
-                ((uc - big_h) / dt).ceil() as i64,
-                ((uc + h) / dt).floor() as i64,
-            );
-            cands.clear();
-            let (c_lo, c_hi) = (((uc - h) / dt).ceil() as i64, m_hi);
-            for m in c_lo..=c_hi {
-                if let Some(x) = tr.at(m) {
-                    for_each_disc_row(&g, x, reach, |j, lo, hi| {
-                        cands.extend(j * w + lo..=j * w + hi);
-                    });
-                }
-            }
-            if cands.is_empty() {
-                continue;
-            }
-            cands.sort_unstable();
-            cands.dedup();
-            for &c in &cands {
-                let centre = g.index_centre(c);
-                for d in 0..HEADINGS {
-                    if !contains(&usable[c * HEADINGS + d], k) {
+    // Tracks are independent: each one's finds are collected in parallel and added in track
+    // order (the sums are of whole numbers, so the result does not depend on the threads).
+    let finds: Vec<Vec<(usize, usize, usize)>> = tracks
+        .par_iter()
+        .map(|tr| {
+            let mut out: Vec<(usize, usize, usize)> = Vec::new();
+            let mut cands: Vec<usize> = Vec::new();
+            {
+                let (ta, tb) = (tr.first as f64 * dt, tr.last() as f64 * dt);
+                // Passes whose counting window [u_c − h, u_c + h] overlaps the track.
+                let k_lo = step_of(ta - h - 0.5 * ds);
+                let k_hi = step_of(tb + h);
+                for k in k_lo..=k_hi {
+                    let uc = (k as f64 + 0.5) * ds;
+                    let (m_lo, m_hi) = (
+                        ((uc - big_h) / dt).ceil() as i64,
+                        ((uc + h) / dt).floor() as i64,
+                    );
+                    cands.clear();
+                    let (c_lo, c_hi) = (((uc - h) / dt).ceil() as i64, m_hi);
+                    for m in c_lo..=c_hi {
+                        if let Some(x) = tr.at(m) {
+                            for_each_disc_row(&g, x, reach, |j, lo, hi| {
+                                cands.extend(j * w + lo..=j * w + hi);
+                            });
+                        }
+                    }
+                    if cands.is_empty() {
                         continue;
                     }
-                    let (ux, uy) = grid_heading(&g, d);
-                    let mut run: Option<f64> = None;
-                    let mut last_seen = f64::NEG_INFINITY;
-                    for m in m_lo..=m_hi {
-                        let u = m as f64 * dt;
-                        let off = (u - uc) * f.speed;
-                        let q = Point::new(centre.x + off * ux, centre.y + off * uy);
-                        let visible = tr
-                            .at(m)
-                            .is_some_and(|x| x.distance_sq(q) <= r2 && s.sight.line_of_sight(q, x));
-                        if !visible {
-                            if u - last_seen > f.flicker + eps {
-                                run = None;
+                    cands.sort_unstable();
+                    cands.dedup();
+                    for &c in &cands {
+                        let centre = g.index_centre(c);
+                        for d in 0..HEADINGS {
+                            if !contains(&usable[c * HEADINGS + d], k) {
+                                continue;
                             }
-                            continue;
-                        }
-                        last_seen = u;
-                        let since = *run.get_or_insert(u);
-                        if u - since + eps >= tau {
-                            if u >= uc - h - eps {
-                                layer.at_mut(c, bin_of_step(k)).search_n[d] += 1.0;
-                                stats.search_finds += 1.0;
+                            let (ux, uy) = grid_heading(&g, d);
+                            let mut run: Option<f64> = None;
+                            let mut last_seen = f64::NEG_INFINITY;
+                            for m in m_lo..=m_hi {
+                                let u = m as f64 * dt;
+                                let off = (u - uc) * f.speed;
+                                let q = Point::new(centre.x + off * ux, centre.y + off * uy);
+                                let visible = tr.at(m).is_some_and(|x| {
+                                    x.distance_sq(q) <= r2 && s.sight.line_of_sight(q, x)
+                                });
+                                if !visible {
+                                    if u - last_seen > f.flicker + eps {
+                                        run = None;
+                                    }
+                                    continue;
+                                }
+                                last_seen = u;
+                                let since = *run.get_or_insert(u);
+                                if u - since + eps >= tau {
+                                    if u >= uc - h - eps {
+                                        out.push((c, bin_of_step(k), d));
+                                    }
+                                    break;
+                                }
                             }
-                            break;
                         }
                     }
                 }
             }
-        }
+            out
+        })
+        .collect();
+    for (c, b, d) in finds.into_iter().flatten() {
+        layer.at_mut(c, b).search_n[d] += 1.0;
+        stats.search_finds += 1.0;
     }
     for b in 0..bins.count() {
         for c in 0..g.len() {
