@@ -1,4 +1,9 @@
 //! Helpers shared by the commands for printing and writing results.
+//!
+//! Commands print through [`outln!`](crate::outln) and [`out!`](crate::out), never `println!`:
+//! they write to a locked standard output and return the I/O error from the enclosing function,
+//! so a closed pipe (`person-search config | head -1`) ends the command with
+//! [`std::io::ErrorKind::BrokenPipe`], which `main` turns into a quiet exit with status 0.
 
 use std::path::Path;
 
@@ -17,4 +22,45 @@ pub fn json_text<T: Serialize>(value: &T) -> Result<String> {
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     person_search_io::atomic::write_atomic(path, json_text(value)?.as_bytes())?;
     Ok(())
+}
+
+/// Writes formatted text to standard output, returning any I/O error.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)?;
+    out.flush()
+}
+
+/// Whether an error comes from writing to a closed pipe.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Like `print!`, but returns the write error from the enclosing function (which must return
+/// `anyhow::Result`).
+#[macro_export]
+macro_rules! out {
+    ($($arg:tt)*) => {
+        if let Err(e) = $crate::output::write_stdout(format_args!($($arg)*)) {
+            return Err(e.into());
+        }
+    };
+}
+
+/// Like `println!`, but returns the write error from the enclosing function (which must return
+/// `anyhow::Result`).
+#[macro_export]
+macro_rules! outln {
+    () => {
+        $crate::out!("\n")
+    };
+    ($($arg:tt)*) => {
+        if let Err(e) = $crate::output::write_stdout(format_args!("{}\n", format_args!($($arg)*))) {
+            return Err(e.into());
+        }
+    };
 }

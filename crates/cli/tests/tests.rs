@@ -5,6 +5,7 @@ mod btcpp;
 mod config;
 mod demo;
 mod evaluate;
+mod hostile;
 mod map;
 mod model_commands;
 mod plan;

@@ -112,3 +112,61 @@ pub fn small_rates() -> RateField {
         .collect();
     RateField::new(mg, 0, rates)
 }
+
+/// How a hostile-input run may use memory: 2 GiB of address space.
+pub const HOSTILE_MEMORY_KIB: u64 = 2 * 1024 * 1024;
+
+/// How long a hostile-input run may take before it is killed and the test fails.
+pub const HOSTILE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Runs `person-search` under `ulimit -v` ([`HOSTILE_MEMORY_KIB`]) with `stdout` as its
+/// standard output (`None`: captured), killing it and panicking after [`HOSTILE_TIMEOUT`].
+pub fn run_limited(args: &[&str], stdout: Option<std::process::Stdio>) -> Run {
+    use std::io::Read as _;
+    use std::process::Stdio;
+    let mut cmd = Command::new("bash");
+    cmd.arg("-c")
+        .arg(format!(
+            "ulimit -v {HOSTILE_MEMORY_KIB}; exec \"$0\" \"$@\""
+        ))
+        .arg(env!("CARGO_BIN_EXE_person-search"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stderr(Stdio::piped());
+    let captured = stdout.is_none();
+    cmd.stdout(stdout.unwrap_or_else(Stdio::piped));
+    let start = std::time::Instant::now();
+    let mut child = cmd.spawn().expect("bash runs");
+    // Read both pipes on threads so a chatty child cannot block on a full pipe.
+    let mut err_pipe = child.stderr.take().unwrap();
+    let err = std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = err_pipe.read_to_end(&mut s);
+        s
+    });
+    let out = child.stdout.take().filter(|_| captured).map(|mut p| {
+        std::thread::spawn(move || {
+            let mut s = Vec::new();
+            let _ = p.read_to_end(&mut s);
+            s
+        })
+    });
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if start.elapsed() > HOSTILE_TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("person-search {args:?} took longer than {HOSTILE_TIMEOUT:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let stdout = out.map(|t| t.join().unwrap()).unwrap_or_default();
+    let stderr = err.join().unwrap();
+    Run {
+        code: status.code(),
+        stdout: String::from_utf8_lossy(&stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&stderr).into_owned(),
+    }
+}

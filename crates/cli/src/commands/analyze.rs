@@ -312,21 +312,21 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
         },
     };
     if a.json {
-        print!("{}", json_text(&report)?);
+        crate::out!("{}", json_text(&report)?);
     } else {
-        print_text(&report, &a.tree);
+        print_text(&report, &a.tree)?;
     }
     Ok(())
 }
 
-fn print_text(r: &Report, path: &Path) {
-    println!(
+fn print_text(r: &Report, path: &Path) -> Result<()> {
+    crate::outln!(
         "tree:    {} ({} leaves, {} control nodes)",
         path.display(),
         r.leaves,
         r.nodes.len()
     );
-    println!(
+    crate::outln!(
         "root:    p_success {:.6}  p_failure {:.6}  MTTS {} s  MTTF {} s  (SBT composition)",
         r.root.p_success,
         r.root.p_failure,
@@ -335,7 +335,7 @@ fn print_text(r: &Report, path: &Path) {
     );
     let e = &r.engine;
     let se = |x: Option<f64>| x.map_or_else(String::new, |s| format!(" ± {s:.6}"));
-    println!(
+    crate::outln!(
         "engine:  {} on t = 0..{} s, dt {} s{}",
         e.name,
         r.t_max,
@@ -346,14 +346,14 @@ fn print_text(r: &Report, path: &Path) {
         ))
     );
     let k = r.curve.p_success.len() - 1;
-    println!(
+    crate::outln!(
         "         p_success(t_max) {:.6}{}  p_failure(t_max) {:.6}{}",
         e.p_success_at_t_max,
         se(r.curve.se_success.as_ref().map(|v| v[k])),
         e.p_failure_at_t_max,
         se(r.curve.se_failure.as_ref().map(|v| v[k]))
     );
-    println!(
+    crate::outln!(
         "         mean time to success {} s{}  mean time to failure {} s{}",
         fmt_time(e.mtts),
         se(e.mtts_se),
@@ -361,10 +361,15 @@ fn print_text(r: &Report, path: &Path) {
         se(e.mttf_se)
     );
     if !r.nodes.is_empty() {
-        println!("nodes:");
-        println!(
+        crate::outln!("nodes:");
+        crate::outln!(
             "  {:<28} {:<9} {:>10} {:>10} {:>10} {:>10}",
-            "path", "type", "p_success", "p_failure", "MTTS [s]", "MTTF [s]"
+            "path",
+            "type",
+            "p_success",
+            "p_failure",
+            "MTTS [s]",
+            "MTTF [s]"
         );
         for n in &r.nodes {
             let p = if n.path.is_empty() {
@@ -372,7 +377,7 @@ fn print_text(r: &Report, path: &Path) {
             } else {
                 n.path.as_str()
             };
-            println!(
+            crate::outln!(
                 "  {:<28} {:<9} {:>10.6} {:>10.6} {:>10} {:>10}",
                 p,
                 n.kind,
@@ -383,13 +388,16 @@ fn print_text(r: &Report, path: &Path) {
             );
         }
     }
-    println!("curve:");
-    println!("  {:>10} {:>10} {:>10}", "t [s]", "p_success", "p_failure");
+    crate::outln!("curve:");
+    crate::outln!("  {:>10} {:>10} {:>10}", "t [s]", "p_success", "p_failure");
     let every = k.div_ceil(10).max(1);
     for i in (0..=k).filter(|i| i % every == 0 || *i == k) {
-        println!(
+        crate::outln!(
             "  {:>10} {:>10.6} {:>10.6}",
-            r.curve.t[i], r.curve.p_success[i], r.curve.p_failure[i]
+            r.curve.t[i],
+            r.curve.p_success[i],
+            r.curve.p_failure[i]
         );
     }
+    Ok(())
 }

@@ -404,7 +404,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     );
     let index = out.join("index.html");
     write_atomic(&index, page.as_bytes())?;
-    println!(
+    crate::outln!(
         "person-search demo{}: {} patrol day(s), {} start poses, {} trial runs per strategy and place, {total:.1} s",
         if a.quick { " --quick" } else { "" },
         sizes.days,
@@ -412,7 +412,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         sizes.runs
     );
     for r in plan_rows.iter().filter(|r| r.strategy == "psbt") {
-        println!(
+        crate::outln!(
             "  plan from {:<5} p_s,T(200 s) = {:.3} (dtmc), exact {:.3}: {}",
             r.place,
             r.p_success_t_max,
@@ -421,14 +421,14 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         );
     }
     if let Some(c) = summary.psbt_vs_best_other.last() {
-        println!(
+        crate::outln!(
             "  evaluation: PSBT − {} at 140 s = {:+.3} on average over {} poses",
             c.best_other.id(),
             c.mean_difference,
             summary.poses
         );
     }
-    println!("open {}", index.display());
+    crate::outln!("open {}", index.display());
     Ok(())
 }
 

@@ -207,7 +207,7 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     for (name, text) in &files {
         write_atomic(&a.out.join(name), text.as_bytes())?;
     }
-    print_summary(&summary, elapsed, &a.out);
+    print_summary(&summary, elapsed, &a.out)?;
     Ok(())
 }
 
@@ -270,16 +270,16 @@ pub fn render(
     ])
 }
 
-fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) {
+fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) -> Result<()> {
     let k = summary.times.len().saturating_sub(1);
-    println!(
+    crate::outln!(
         "{} start poses in {elapsed:.1} s; p_s,T({} s) medians:",
         summary.poses,
         summary.times.get(k).copied().unwrap_or(0.0)
     );
     for st in &summary.strategies {
         if let Some(b) = st.p_success.get(k) {
-            println!(
+            crate::outln!(
                 "  {:<11} {:.3} [{:.3}, {:.3}]   exact {:.3}",
                 st.strategy.id(),
                 b.median,
@@ -290,15 +290,16 @@ fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) {
         }
     }
     if let Some(c) = summary.psbt_vs_best_other.last() {
-        println!(
+        crate::outln!(
             "  psbt − {} = {:+.4} on average ({:+.1} %)",
             c.best_other.id(),
             c.mean_difference,
             c.relative_percent
         );
     }
-    println!(
+    crate::outln!(
         "wrote {}/results.csv, summary.json, summary.md, success.svg, success_exact.svg, mtts.svg",
         out.display()
     );
+    Ok(())
 }

@@ -90,7 +90,7 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
             let (points, info) = read_obsmat(&input, &opts)?;
             let out = tracks_out(&a.out)?;
             write_tracks(&out, &points)?;
-            println!(
+            crate::outln!(
                 "wrote {}: {} points of {} pedestrians, t = frame / {} ({}; frame step {})",
                 out.display(),
                 points.len(),
@@ -103,7 +103,7 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
                 },
                 info.frame_step
             );
-            print_span(&points);
+            print_span(&points)?;
         }
         ImportCommand::Edinburgh(a) => {
             let opts = EdinburghOptions {
@@ -123,13 +123,13 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
             }
             let out = tracks_out(&a.out)?;
             write_tracks(&out, &points)?;
-            println!(
+            crate::outln!(
                 "wrote {}: {} points of {} tracks",
                 out.display(),
                 points.len(),
                 info.tracks
             );
-            print_span(&points);
+            print_span(&points)?;
         }
         ImportCommand::AtcGrid(a) => {
             let map = load_map(&a.map)?;
@@ -157,7 +157,7 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
             };
             write_model(&out, &model, &meta)?;
             let g = model.geometry();
-            println!(
+            crate::outln!(
                 "wrote {}: {} rows, {} x {} cells of {} m, {} hourly bins",
                 out.display(),
                 rows.len(),
@@ -179,9 +179,9 @@ fn tracks_out(dir: &Path) -> Result<PathBuf> {
     Ok(dir.join("tracks.csv"))
 }
 
-fn print_span(points: &[person_search_core::model::TrackPoint]) {
+fn print_span(points: &[person_search_core::model::TrackPoint]) -> Result<()> {
     if let (Some(a), Some(b)) = (points.first(), points.last()) {
-        println!(
+        crate::outln!(
             "time:  {:.1} s … {:.1} s ({:.1} min)",
             a.t,
             b.t,
@@ -193,8 +193,12 @@ fn print_span(points: &[person_search_core::model::TrackPoint]) {
         lo = [lo[0].min(p.x), lo[1].min(p.y)];
         hi = [hi[0].max(p.x), hi[1].max(p.y)];
     }
-    println!(
+    crate::outln!(
         "space: x {:.2} … {:.2} m, y {:.2} … {:.2} m",
-        lo[0], hi[0], lo[1], hi[1]
+        lo[0],
+        hi[0],
+        lo[1],
+        hi[1]
     );
+    Ok(())
 }

@@ -262,19 +262,26 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         found: found_stats,
     };
     if a.json {
-        print!("{}", json_text(&summary)?);
+        crate::out!("{}", json_text(&summary)?);
     } else {
         let s = &stats;
-        println!("wrote {}", summary.out);
-        println!(
+        crate::outln!("wrote {}", summary.out);
+        crate::outln!(
             "grid:    {} x {} cells of {} m, {} bins of {} s",
-            summary.grid[0], summary.grid[1], params.cell_size, bins, params.bin_length
+            summary.grid[0],
+            summary.grid[1],
+            params.cell_size,
+            bins,
+            params.bin_length
         );
-        println!(
+        crate::outln!(
             "steps:   {} ({} observing, {} in pose gaps), {:.0} cell-seconds observed",
-            s.steps, s.observed_steps, s.gap_steps, s.cell_seconds
+            s.steps,
+            s.observed_steps,
+            s.gap_steps,
+            s.cell_seconds
         );
-        println!(
+        crate::outln!(
             "tracks:  {} points, {} tracks: {} kept, {} shorter than {} s",
             s.tracks.points,
             s.tracks.tracks,
@@ -282,9 +289,12 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             s.tracks.short,
             learn.min_track_duration
         );
-        println!(
+        crate::outln!(
             "events:  {} segments: {} counted, {} in unobserved cells, {} outside the grid",
-            s.tracks.events, s.counted_events, s.unobserved_events, s.outside_events
+            s.tracks.events,
+            s.counted_events,
+            s.unobserved_events,
+            s.outside_events
         );
         let busiest = summary
             .observed_cells_per_bin
@@ -292,15 +302,19 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             .copied()
             .max()
             .unwrap_or(0);
-        println!(
+        crate::outln!(
             "model:   up to {busiest} observed cells per bin, largest rate {:.3e} /s",
             summary.max_rate
         );
         if let Some(f) = &found_stats {
-            println!(
+            crate::outln!(
                 "found:   {} tracks replayed, {:.0} cell-seconds watched, {:.0} arrivals, {:.0} \
                  search finds, {} cells observed for waiting",
-                f.tracks, f.wait_exposure, f.arrivals, f.search_finds, f.observed_cells
+                f.tracks,
+                f.wait_exposure,
+                f.arrivals,
+                f.search_finds,
+                f.observed_cells
             );
         }
     }

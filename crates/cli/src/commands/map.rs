@@ -79,14 +79,14 @@ pub fn info(a: &MapInfoArgs) -> Result<()> {
         },
     };
     if a.json {
-        print!("{}", json_text(&info)?);
+        crate::out!("{}", json_text(&info)?);
         return Ok(());
     }
     let n = (g.width() * g.height()) as f64;
     let pct = |c: usize| 100.0 * c as f64 / n;
     let c = info.cells;
-    println!("map:        {}", info.map);
-    println!(
+    crate::outln!("map:        {}", info.map);
+    crate::outln!(
         "image:      {} (mode {:?}, negate {}, free < {}, occupied > {})",
         info.image,
         info.mode,
@@ -94,11 +94,15 @@ pub fn info(a: &MapInfoArgs) -> Result<()> {
         info.free_thresh,
         info.occupied_thresh
     );
-    println!(
+    crate::outln!(
         "size:       {} x {} cells at {} m = {:.2} m x {:.2} m",
-        info.width, info.height, info.resolution, info.width_m, info.height_m
+        info.width,
+        info.height,
+        info.resolution,
+        info.width_m,
+        info.height_m
     );
-    println!(
+    crate::outln!(
         "origin:     [{}, {}, {}]{}",
         info.origin[0],
         info.origin[1],
@@ -109,7 +113,7 @@ pub fn info(a: &MapInfoArgs) -> Result<()> {
             " (rotated)"
         }
     );
-    println!(
+    crate::outln!(
         "cells:      free {} ({:.1} %), occupied {} ({:.1} %), unknown {} ({:.1} %)",
         c.free,
         pct(c.free),
@@ -118,11 +122,15 @@ pub fn info(a: &MapInfoArgs) -> Result<()> {
         c.unknown,
         pct(c.unknown)
     );
-    println!("free area:  {:.1} m²", info.free_area_m2);
+    crate::outln!("free area:  {:.1} m²", info.free_area_m2);
     let p = &info.planning;
-    println!(
+    crate::outln!(
         "planning:   robot radius {} m: {} passable cells = {:.1} m² in {} regions (largest {:.1} m²)",
-        p.robot_radius, p.passable_cells, p.passable_area_m2, p.regions, p.largest_region_area_m2
+        p.robot_radius,
+        p.passable_cells,
+        p.passable_area_m2,
+        p.regions,
+        p.largest_region_area_m2
     );
     Ok(())
 }
@@ -230,7 +238,7 @@ pub fn from_tracks(a: &MapFromTracksArgs) -> Result<()> {
         person_search_io::atomic::create_dir(dir)?;
     }
     write_map_yaml(&a.out, &grid)?;
-    println!(
+    crate::outln!(
         "wrote {} (+ {}): {w} x {h} cells at {} m = {:.2} m x {:.2} m, origin [{}, {}, 0]",
         a.out.display(),
         a.out.with_extension("pgm").display(),
@@ -240,7 +248,7 @@ pub fn from_tracks(a: &MapFromTracksArgs) -> Result<()> {
         origin[0],
         origin[1]
     );
-    println!(
+    crate::outln!(
         "tracks:     {} points of {} tracks in x {x0:.2} … {x1:.2} m, y {y0:.2} … {y1:.2} m; \
          free over that box plus {} m, occupied border ring of one cell",
         points.len(),

@@ -185,31 +185,40 @@ pub fn info(a: &ModelInfoArgs) -> Result<()> {
         per_bin,
     };
     if a.json {
-        print!("{}", json_text(&info)?);
+        crate::out!("{}", json_text(&info)?);
         return Ok(());
     }
-    println!("model:    {} ({})", info.file, info.model_schema);
+    crate::outln!("model:    {} ({})", info.file, info.model_schema);
     if !info.source.is_empty() {
-        println!("source:   {}", info.source);
+        crate::outln!("source:   {}", info.source);
     }
-    println!(
+    crate::outln!(
         "grid:     {} x {} cells of {} m, origin [{}, {}, {}]",
-        info.width, info.height, info.cell_size, info.origin[0], info.origin[1], info.origin[2]
+        info.width,
+        info.height,
+        info.cell_size,
+        info.origin[0],
+        info.origin[1],
+        info.origin[2]
     );
-    println!(
+    crate::outln!(
         "time:     {} bins of {} s in a period of {} s",
-        info.bins, info.bin_length, info.period
+        info.bins,
+        info.bin_length,
+        info.period
     );
-    println!(
+    crate::outln!(
         "prior:    Gamma({}, {}); unobserved above variance {:.3e}",
-        info.prior_alpha, info.prior_beta, info.max_variance
+        info.prior_alpha,
+        info.prior_beta,
+        info.max_variance
     );
-    println!("bin  start     observed cells  observed h  max rate /h  mean rate /h");
+    crate::outln!("bin  start     observed cells  observed h  max rate /h  mean rate /h");
     for p in &info.per_bin {
         if p.observed_cell_seconds == 0.0 {
             continue;
         }
-        println!(
+        crate::outln!(
             "{:>3}  {:<8}  {:>14}  {:>10.1}  {:>11.3}  {:>12.3}",
             p.bin,
             p.start,
@@ -225,7 +234,7 @@ pub fn info(a: &ModelInfoArgs) -> Result<()> {
         .filter(|p| p.observed_cell_seconds == 0.0)
         .count();
     if empty > 0 {
-        println!("({empty} bins without any observation are not listed)");
+        crate::outln!("({empty} bins without any observation are not listed)");
     }
     Ok(())
 }
@@ -368,7 +377,7 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
         one,
         bins,
     };
-    print!("{}", json_text(&out)?);
+    crate::out!("{}", json_text(&out)?);
     Ok(())
 }
 
@@ -396,7 +405,7 @@ pub fn render(a: &ModelRenderArgs) -> Result<()> {
         },
     );
     write_atomic(&a.out, svg.as_bytes())?;
-    println!(
+    crate::outln!(
         "wrote {} (bin {bin}, {} observed cells)",
         a.out.display(),
         model.observed_count(bin)

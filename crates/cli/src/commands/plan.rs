@@ -174,7 +174,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let files = PlanFiles::render(&plan, &world, &config, inputs)?;
     create_dir(&a.out)?;
     files.write(&a.out)?;
-    print_summary(&plan, &files, &a.out);
+    print_summary(&plan, &files, &a.out)?;
     Ok(())
 }
 
@@ -253,7 +253,7 @@ impl PlanFiles {
 }
 
 /// Prints what `plan` did.
-pub fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) {
+pub fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) -> Result<()> {
     let (p, mtts, exact) = files.headline;
     let steps: Vec<String> = plan
         .tree
@@ -261,22 +261,23 @@ pub fn print_summary(plan: &Plan, files: &PlanFiles, out: &Path) {
         .iter()
         .map(|&s| person_search_io::bt_xml::step_name(plan, s))
         .collect();
-    println!(
+    crate::outln!(
         "{}: {} candidates, tree [{}] then return",
         plan.strategy.id(),
         plan.candidates,
         steps.join(", ")
     );
-    println!(
+    crate::outln!(
         "predicted p_s,T(t_max) = {p:.4}, mean time to success {}, exact p_s,T(t_max) = {exact:.4}",
         mtts.map_or_else(|| "-".to_string(), |t| format!("{t:.1} s"))
     );
     for w in &plan.warnings {
-        println!("warning: {w}");
+        crate::outln!("warning: {w}");
     }
-    println!(
+    crate::outln!(
         "planned in {:.1} ms; wrote {}/tree.xml, plan.json, plan.svg",
         plan.timings.total,
         out.display()
     );
+    Ok(())
 }

@@ -263,7 +263,7 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         &done.calibration,
         done.elapsed,
         &a.out,
-    );
+    )?;
     Ok(())
 }
 
@@ -592,9 +592,9 @@ fn print_summary(
     calibration: &Calibration,
     elapsed: f64,
     out: &Path,
-) {
-    println!("{} runs in {elapsed:.1} s", trials.records.len());
-    println!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
+) -> Result<()> {
+    crate::outln!("{} runs in {elapsed:.1} s", trials.records.len());
+    crate::outln!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
     for r in rows {
         let tr = r.t_r.map_or_else(
             || "-".to_string(),
@@ -606,7 +606,7 @@ fn print_summary(
         let mu = r
             .mu_r_inv
             .map_or_else(|| "-".to_string(), |s| format!("{:.1}", s.mean));
-        println!(
+        crate::outln!(
             "{:<12} {:<11} {:>5.1} %  {:<16} {:<13} {}",
             trials.places[r.place].name,
             method_name(r.strategy),
@@ -618,7 +618,7 @@ fn print_summary(
     }
     let t_max = calibration.checkpoints.last().copied().unwrap_or(0.0);
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
-    println!(
+    crate::outln!(
         "calibration: mean |exact p_s,T({t_max} s) - share back by {t_max} s| = {} over {} \
          place x method cells; Brier score {} (exact), {} (own engine)",
         fmt(calibration.mean_abs_gap_t_max()),
@@ -627,11 +627,12 @@ fn print_summary(
         fmt(calibration.overall.brier_predicted),
     );
     for w in &trials.warnings {
-        println!("warning: {w}");
+        crate::outln!("warning: {w}");
     }
-    println!(
+    crate::outln!(
         "wrote {}/runs.csv, table.json, table.md, time.svg, calibration.json, calibration.md, \
          calibration.svg",
         out.display()
     );
+    Ok(())
 }

@@ -86,18 +86,19 @@ fn demo(a: &WorldDemoArgs) -> Result<()> {
     let people: usize = demo.days.iter().map(|d| d.people).sum();
     let seen: usize = demo.days.iter().map(|d| d.people_seen).sum();
     let km: f64 = demo.days.iter().map(|d| d.distance_m).sum::<f64>() / 1000.0;
-    println!(
+    crate::outln!(
         "demo world (seed {}): {} patrol day(s), 8:00-18:00, times in seconds since 00:00 of day 1",
-        a.seed, a.days
+        a.seed,
+        a.days
     );
-    println!("  map       {}", files.map.display());
-    println!("  truth     {}", files.truth.display());
-    println!("  places    {}", files.places.display());
-    println!(
+    crate::outln!("  map       {}", files.map.display());
+    crate::outln!("  truth     {}", files.truth.display());
+    crate::outln!("  places    {}", files.places.display());
+    crate::outln!(
         "  poses     {} ({poses} poses, {km:.1} km driven)",
         files.poses.display()
     );
-    println!(
+    crate::outln!(
         "  tracks    {} ({rows} rows, {ids} track ids; {seen} of {people} people seen)",
         files.tracks.display()
     );
@@ -107,6 +108,6 @@ fn demo(a: &WorldDemoArgs) -> Result<()> {
         .iter()
         .map(|p| format!("{} ({:.2}, {:.2})", p.name, p.x, p.y))
         .collect();
-    println!("  places:   {}", names.join(", "));
+    crate::outln!("  places:   {}", names.join(", "));
     Ok(())
 }
