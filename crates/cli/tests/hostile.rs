@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::plan::small_world;
-use crate::util::{io_fixtures, run_limited, s};
+use crate::util::{assert_clean_failure, io_fixtures, run_limited, s};
 
 const TREE: &str = r#"{"type": "sequence", "children": [
   {"type": "action", "name": "A1", "p_success": 0.8, "mu": 0.1, "nu": 0.5},
@@ -40,4 +40,101 @@ fn hostile_closed_stdout_ends_quietly() {
         assert_eq!(r.code, Some(0), "{args:?}: {r:?}");
         assert!(r.stderr.is_empty(), "{args:?}: {r:?}");
     }
+}
+
+/// Runs the cases under the limits and checks each fails cleanly naming every part.
+fn assert_all_fail(cases: &[(Vec<&str>, Vec<&str>)]) {
+    for (args, parts) in cases {
+        let r = run_limited(args, None);
+        assert_clean_failure(&r, parts);
+    }
+}
+
+#[test]
+fn hostile_input_files_must_be_regular_and_small() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model, _) = inputs(dir.path());
+    let d = dir.path();
+    let fifo = d.join("fifo");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let fifo = s(&fifo);
+    let zero = "/dev/zero";
+    // A map whose image is /dev/zero.
+    let zero_image = d.join("zero_image.yaml");
+    std::fs::write(
+        &zero_image,
+        "image: /dev/zero\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    // A map YAML of 1 MiB + 1 byte (a comment).
+    let big_yaml = d.join("big.yaml");
+    let mut text = std::fs::read_to_string(&map).unwrap();
+    text.push_str(&"#".repeat(1024 * 1024 + 1));
+    std::fs::write(&big_yaml, text).unwrap();
+    let tracks = d.join("tracks.csv");
+    std::fs::write(&tracks, "t,track_id,x,y\n0.0,1,5.0,5.0\n").unwrap();
+    let out = d.join("out");
+    let (m, mo, t, o) = (s(&map), s(&model), s(&tracks), s(&out));
+    let not_regular = "not a regular file";
+    let plan = |cfg: &'static str| {
+        vec![
+            "plan", "--map", m, "--model", mo, "--at", "5,5", "--config", cfg, "--out", o,
+        ]
+    };
+    let mut cases: Vec<(Vec<&str>, Vec<&str>)> = Vec::new();
+    for bad in [zero, fifo] {
+        cases.extend([
+            (vec!["map", "info", bad], vec![bad, not_regular]),
+            (vec!["model", "info", bad], vec![bad, not_regular]),
+            (vec!["analyze", bad], vec![bad, not_regular]),
+            (
+                vec!["learn", "--map", m, "--tracks", bad, "--static", "--out", o],
+                vec![bad, not_regular],
+            ),
+            (
+                vec![
+                    "learn", "--map", m, "--tracks", t, "--poses", bad, "--out", o,
+                ],
+                vec![bad, not_regular],
+            ),
+            (
+                vec![
+                    "plan", "--map", bad, "--model", mo, "--at", "5,5", "--out", o,
+                ],
+                vec![bad, not_regular],
+            ),
+            (
+                vec![
+                    "plan", "--map", m, "--model", bad, "--at", "5,5", "--out", o,
+                ],
+                vec![bad, not_regular],
+            ),
+            (
+                vec![
+                    "trials", "--map", m, "--model", mo, "--truth", bad, "--at", "5,5", "--out", o,
+                ],
+                vec![bad, not_regular],
+            ),
+            (
+                vec!["import", "eth-ucy", bad, "--out", o],
+                vec![bad, not_regular],
+            ),
+            (
+                vec!["map", "from-tracks", bad, "--out", o],
+                vec![bad, not_regular],
+            ),
+        ]);
+    }
+    let zi = s(&zero_image);
+    let by = s(&big_yaml);
+    cases.extend([
+        (plan(zero), vec![zero, not_regular]),
+        (vec!["map", "info", zi], vec![zi, zero, not_regular]),
+        (vec!["map", "info", by], vec![by, "1 MiB limit", "map YAML"]),
+    ]);
+    assert_all_fail(&cases);
 }

@@ -164,10 +164,12 @@ impl Config {
 /// [`ConfigError`] naming the file and the key.
 pub fn read_config(path: &Path) -> Result<Config, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
-        file: file.clone(),
-        cause,
-    })?;
+    let text = crate::input::read_text_limited(path, crate::input::InputKind::Config).map_err(
+        |cause| ConfigError::Io {
+            file: file.clone(),
+            cause,
+        },
+    )?;
     parse_config(&file, &text)
 }
 

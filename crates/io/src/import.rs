@@ -79,9 +79,11 @@ pub enum ImportError {
 }
 
 fn read_text(file: &Path) -> Result<String, ImportError> {
-    std::fs::read_to_string(file).map_err(|cause| ImportError::Io {
-        file: file.to_path_buf(),
-        cause,
+    crate::input::read_text_limited(file, crate::input::InputKind::Csv).map_err(|cause| {
+        ImportError::Io {
+            file: file.to_path_buf(),
+            cause,
+        }
     })
 }
 

@@ -269,7 +269,7 @@ fn csv_error(file: &Path, e: &csv::Error) -> LogError {
 }
 
 fn read_bytes(file: &Path) -> Result<Vec<u8>, LogError> {
-    std::fs::read(file).map_err(|cause| LogError::Io {
+    crate::input::read_limited(file, crate::input::InputKind::Csv).map_err(|cause| LogError::Io {
         file: file.to_path_buf(),
         cause,
     })

@@ -187,11 +187,14 @@ impl Fields<'_> {
 /// [`MapError`] naming the file and field for every malformed input.
 pub fn load_map(yaml_path: &Path) -> Result<LoadedMap, MapError> {
     let meta = read_meta(yaml_path)?;
-    let bytes = std::fs::read(&meta.image).map_err(|e| MapError::Image {
-        file: yaml_path.to_path_buf(),
-        image: meta.image.clone(),
-        reason: format!("cannot read the file: {e}"),
-    })?;
+    let bytes =
+        crate::input::read_limited(&meta.image, crate::input::InputKind::Image).map_err(|e| {
+            MapError::Image {
+                file: yaml_path.to_path_buf(),
+                image: meta.image.clone(),
+                reason: format!("cannot read the file: {e}"),
+            }
+        })?;
     let img = image::decode(&bytes).map_err(|reason| MapError::Image {
         file: yaml_path.to_path_buf(),
         image: meta.image.clone(),
@@ -210,10 +213,11 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap, MapError> {
 /// # Errors
 /// [`MapError`] for a missing, ill-typed or invalid key.
 pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
-    let text = std::fs::read_to_string(yaml_path).map_err(|cause| MapError::Io {
-        file: yaml_path.to_path_buf(),
-        cause,
-    })?;
+    let text = crate::input::read_text_limited(yaml_path, crate::input::InputKind::MapYaml)
+        .map_err(|cause| MapError::Io {
+            file: yaml_path.to_path_buf(),
+            cause,
+        })?;
     let docs = YamlLoader::load_from_str(&text).map_err(|e| MapError::Syntax {
         file: yaml_path.to_path_buf(),
         reason: e.to_string(),

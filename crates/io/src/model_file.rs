@@ -461,10 +461,13 @@ pub fn write_model(file: &Path, model: &PeopleModel, meta: &ModelMeta) -> std::i
 /// # Errors
 /// [`ModelFileError`] naming the file and field for every malformed input.
 pub fn read_model(file: &Path) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
-    let text = std::fs::read_to_string(file).map_err(|cause| ModelFileError::Io {
-        file: file.to_path_buf(),
-        cause,
-    })?;
+    let text =
+        crate::input::read_text_limited(file, crate::input::InputKind::Model).map_err(|cause| {
+            ModelFileError::Io {
+                file: file.to_path_buf(),
+                cause,
+            }
+        })?;
     parse_model(file, &text)
 }
 

@@ -199,9 +199,11 @@ fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), World
 }
 
 fn read_text(path: &Path) -> Result<String, WorldFileError> {
-    std::fs::read_to_string(path).map_err(|cause| WorldFileError::Read {
-        file: path.to_path_buf(),
-        cause,
+    crate::input::read_text_limited(path, crate::input::InputKind::World).map_err(|cause| {
+        WorldFileError::Read {
+            file: path.to_path_buf(),
+            cause,
+        }
     })
 }
 

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
+use person_search_io::input::{InputKind, read_text_limited};
 use person_search_sbt::json::{parse_tree, tree_from_value};
 use person_search_sbt::{
     Analysis, Averaging, Composition, Engine, LeafLaw, MonteCarloOptions, TimeGrid, Tuple, analyze,
@@ -263,8 +264,8 @@ fn routed(
 /// Runs `person-search analyze`.
 pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let (grid, engine) = check_flags(a)?;
-    let text = std::fs::read_to_string(&a.tree)
-        .with_context(|| format!("cannot read {}", a.tree.display()))?;
+    let text = read_text_limited(&a.tree, InputKind::Tree)
+        .with_context(|| format!("{}: cannot read the file", a.tree.display()))?;
     let tree = parse_tree(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
     let (plain_root, nodes) = compose(&tree, Composition::ClosedForm)?;
     // A plan's tree (plan.json) routes the return by which child succeeded (SPEC §4): honour

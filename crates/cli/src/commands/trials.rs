@@ -20,6 +20,7 @@ use person_search_core::execution::trials::{
 use person_search_core::planner::Strategy;
 use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
 use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::input::{InputKind, read_text_limited};
 use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
 use person_search_io::trials_file::{
@@ -194,7 +195,7 @@ fn parse_places(a: &TrialsArgs) -> Result<Vec<HelpPlace>> {
 fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(People, Vec<String>)> {
     let mut warnings = Vec::new();
     if let Some(path) = &a.truth {
-        let text = std::fs::read_to_string(path)
+        let text = read_text_limited(path, InputKind::World)
             .with_context(|| format!("{}: cannot read the file", path.display()))?;
         let schema = serde_json::from_str::<serde_json::Value>(&text)
             .ok()
