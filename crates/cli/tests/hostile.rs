@@ -138,3 +138,72 @@ fn hostile_input_files_must_be_regular_and_small() {
     ]);
     assert_all_fail(&cases);
 }
+
+/// CRC-32 (IEEE) of PNG chunks.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                (c >> 1) ^ 0xEDB8_8320
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// A PNG signature and header (8-bit RGBA) of the given size, without any pixel data.
+fn png_header(width: u32, height: u32) -> Vec<u8> {
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut chunk = b"IHDR".to_vec();
+    chunk.extend_from_slice(&width.to_be_bytes());
+    chunk.extend_from_slice(&height.to_be_bytes());
+    chunk.extend_from_slice(&[8, 6, 0, 0, 0]);
+    out.extend_from_slice(&13u32.to_be_bytes());
+    out.extend_from_slice(&chunk);
+    out.extend_from_slice(&crc32(&chunk).to_be_bytes());
+    out
+}
+
+#[test]
+fn hostile_image_headers_over_the_pixel_budget_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let yaml = |name: &str, image: &str| {
+        let p = d.join(name);
+        std::fs::write(
+            &p,
+            format!(
+                "image: {image}\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n\
+                 occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    // 30000 × 30000 = 9·10^8 pixels: within the side limit, over the 2^28 budget.
+    std::fs::write(d.join("huge.png"), png_header(30_000, 30_000)).unwrap();
+    std::fs::write(d.join("huge.pgm"), b"P5\n30000 30000\n255\n").unwrap();
+    std::fs::write(d.join("wide.png"), png_header(1 << 20, 1)).unwrap();
+    let png = yaml("png.yaml", "huge.png");
+    let pgm = yaml("pgm.yaml", "huge.pgm");
+    let wide = yaml("wide.yaml", "wide.png");
+    let cases = [
+        (
+            vec!["map", "info", s(&png)],
+            vec![s(&png), "huge.png", "2^28 pixels"],
+        ),
+        (
+            vec!["map", "info", s(&pgm)],
+            vec![s(&pgm), "huge.pgm", "2^28 pixels"],
+        ),
+        (
+            vec!["map", "info", s(&wide)],
+            vec![s(&wide), "wide.png", "pixels a side"],
+        ),
+    ];
+    assert_all_fail(&cases);
+}

@@ -45,6 +45,11 @@ pub fn decode(bytes: &[u8]) -> Result<Image, String> {
     }
 }
 
+/// The pixel budget of a map image: at most 2^28 pixels (268 million, e.g. 16384 × 16384),
+/// checked from the header before any pixel is decoded. Together with the side limit
+/// [`MAX_GRID_SIDE`] it bounds the decoder's memory (at most 1 GiB for RGBA).
+pub const MAX_IMAGE_PIXELS: usize = 1 << 28;
+
 fn check_size(width: usize, height: usize) -> Result<(), String> {
     if width == 0 || height == 0 {
         return Err(format!("image size {width} x {height} is empty"));
@@ -52,6 +57,13 @@ fn check_size(width: usize, height: usize) -> Result<(), String> {
     if width > MAX_GRID_SIDE || height > MAX_GRID_SIDE {
         return Err(format!(
             "image size {width} x {height} is too large (at most {MAX_GRID_SIDE} pixels a side)"
+        ));
+    }
+    if width * height > MAX_IMAGE_PIXELS {
+        return Err(format!(
+            "image size {width} x {height} is too large ({} pixels, over the budget of \
+             {MAX_IMAGE_PIXELS} = 2^28 pixels)",
+            width * height
         ));
     }
     Ok(())
@@ -185,6 +197,13 @@ fn decode_pgm(bytes: &[u8]) -> Result<Image, String> {
 }
 
 fn decode_png(bytes: &[u8]) -> Result<Image, String> {
+    // The size from the IHDR chunk (always first: length, "IHDR", width, height) is checked
+    // before the decoder reads anything else.
+    if bytes.len() >= 24 && &bytes[12..16] == b"IHDR" {
+        let be =
+            |k: usize| u32::from_be_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]]);
+        check_size(be(16) as usize, be(20) as usize)?;
+    }
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder
