@@ -2,6 +2,7 @@
 //! `util::HOSTILE_MEMORY_KIB` with either a clean result or exactly one `error:` line naming the
 //! file, flag or key.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::plan::small_world;
@@ -206,4 +207,59 @@ fn hostile_image_headers_over_the_pixel_budget_are_refused() {
         ),
     ];
     assert_all_fail(&cases);
+}
+
+#[test]
+fn hostile_yaml_anchors_and_aliases_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, _, _) = inputs(dir.path());
+    let text = std::fs::read_to_string(&map).unwrap();
+    let image = text
+        .lines()
+        .find(|l| l.starts_with("image:"))
+        .unwrap()
+        .to_string();
+    // "Billion laughs": nine levels of ten aliases each expand to 10^9 strings.
+    let mut laughs = String::from("a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]\n");
+    for k in 1..10 {
+        let refs = vec![format!("*a{}", k - 1); 10].join(", ");
+        let _ = writeln!(laughs, "a{k}: &a{k} [{refs}]");
+    }
+    let cases = [
+        (
+            "anchor.yaml",
+            format!(
+                "{image}\nresolution: &r 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+            ),
+            "an anchor",
+        ),
+        (
+            "alias.yaml",
+            format!(
+                "{image}\nresolution: 0.1\norigin: &o [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nx: *o\n"
+            ),
+            "line 3: an anchor",
+        ),
+        (
+            "laughs.yaml",
+            format!(
+                "{image}\n{laughs}resolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+            ),
+            "an anchor",
+        ),
+    ];
+    let paths: Vec<PathBuf> = cases
+        .iter()
+        .map(|(name, text, _)| {
+            let p = map.with_file_name(name);
+            std::fs::write(&p, text).unwrap();
+            p
+        })
+        .collect();
+    let runs: Vec<(Vec<&str>, Vec<&str>)> = paths
+        .iter()
+        .zip(&cases)
+        .map(|(p, (_, _, what))| (vec!["map", "info", s(p)], vec![s(p), *what, "anchors"]))
+        .collect();
+    assert_all_fail(&runs);
 }

@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
 use thiserror::Error;
+use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
+use yaml_rust2::scanner::Marker;
 use yaml_rust2::{Yaml, YamlLoader};
 
 use crate::atomic::write_atomic;
@@ -208,6 +210,48 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap, MapError> {
     Ok(LoadedMap { meta, grid })
 }
 
+/// Records the first YAML anchor (`&a`) or alias (`*a`) of a document, with its line.
+#[derive(Default)]
+struct FirstAnchor(Option<(&'static str, usize)>);
+
+impl MarkedEventReceiver for FirstAnchor {
+    fn on_event(&mut self, ev: Event, mark: Marker) {
+        if self.0.is_some() {
+            return;
+        }
+        let what = match ev {
+            Event::Alias(_) => "an alias",
+            Event::Scalar(_, _, id, _)
+            | Event::SequenceStart(id, _)
+            | Event::MappingStart(id, _)
+                if id != 0 =>
+            {
+                "an anchor"
+            }
+            _ => return,
+        };
+        self.0 = Some((what, mark.line()));
+    }
+}
+
+/// Refuses YAML anchors and aliases: a `map_server` YAML never needs them, and aliases let a
+/// small file expand into a huge document ("billion laughs"). Syntax errors are left to the
+/// loader, which reports them.
+fn refuse_anchors(yaml_path: &Path, text: &str) -> Result<(), MapError> {
+    let mut first = FirstAnchor::default();
+    let _ = Parser::new_from_str(text).load(&mut first, true);
+    match first.0 {
+        Some((what, line)) => Err(MapError::Syntax {
+            file: yaml_path.to_path_buf(),
+            reason: format!(
+                "line {line}: {what}; YAML anchors (&) and aliases (*) are not accepted in a map \
+                 file"
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Reads and validates the YAML fields of a map file (without loading the image).
 ///
 /// # Errors
@@ -218,6 +262,7 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
             file: yaml_path.to_path_buf(),
             cause,
         })?;
+    refuse_anchors(yaml_path, &text)?;
     let docs = YamlLoader::load_from_str(&text).map_err(|e| MapError::Syntax {
         file: yaml_path.to_path_buf(),
         reason: e.to_string(),
