@@ -263,3 +263,46 @@ fn hostile_yaml_anchors_and_aliases_are_refused() {
         .collect();
     assert_all_fail(&runs);
 }
+
+#[test]
+fn hostile_thread_counts_are_capped() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model, _) = inputs(dir.path());
+    let out = dir.path().join("out");
+    let (m, mo, o) = (s(&map), s(&model), s(&out));
+    let mut cases: Vec<(Vec<&str>, Vec<&str>)> = Vec::new();
+    for n in ["257", "1000000", "18446744073709551615"] {
+        cases.push((
+            vec![
+                "evaluate",
+                "--map",
+                m,
+                "--model",
+                mo,
+                "--threads",
+                n,
+                "--out",
+                o,
+            ],
+            vec!["--threads", n, "at most 256"],
+        ));
+        cases.push((
+            vec![
+                "trials",
+                "--map",
+                m,
+                "--model",
+                mo,
+                "--calibration",
+                "--at",
+                "5,5",
+                "--threads",
+                n,
+                "--out",
+                o,
+            ],
+            vec!["--threads", n, "at most 256"],
+        ));
+    }
+    assert_all_fail(&cases);
+}

@@ -47,7 +47,7 @@ pub struct EvaluateArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output folder.
@@ -171,9 +171,7 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
             person_search_core::evaluate::MAX_STARTS
         );
     }
-    if a.threads == Some(0) {
-        bail!("--threads 0: expected at least one thread");
-    }
+    crate::commands::check_threads(a.threads)?;
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
     let eval = EvalParams {
         starts: a.starts,

@@ -128,7 +128,7 @@ pub struct TrialsArgs {
     /// always added (default: the quarters of t_max, 50,100,150,200).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub checkpoints: Option<Vec<String>>,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output folder for runs.csv, table.json, table.md, time.svg, calibration.json,
@@ -341,9 +341,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     if a.runs == 0 || a.runs > 1_000_000 {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
-    if a.threads == Some(0) {
-        bail!("--threads 0: expected at least one thread");
-    }
+    crate::commands::check_threads(a.threads)?;
     let base = config.simulation;
     let sight = match a.sight.as_deref() {
         Some(text) => Sight::from_id(text.trim())
