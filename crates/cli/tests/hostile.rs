@@ -306,3 +306,85 @@ fn hostile_thread_counts_are_capped() {
     }
     assert_all_fail(&cases);
 }
+
+#[test]
+fn hostile_planner_step_budgets() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model, _) = inputs(dir.path());
+    let out = dir.path().join("out");
+    let (m, mo, o) = (s(&map), s(&model), s(&out));
+    let configs = [
+        (
+            "dt.toml",
+            "[planner.actions]\ndt = 1e-9\n",
+            vec!["dt = 0.000000001", "steps"],
+        ),
+        (
+            "tmax.toml",
+            "[planner.actions]\nt_max = 1e9\n",
+            vec!["t_max = 1000000000", "steps"],
+        ),
+        (
+            "slow.toml",
+            "[planner.actions]\nspeed = 1e-300\n",
+            vec!["speed = ", "m/s"],
+        ),
+        (
+            "short.toml",
+            "[planner.actions]\nspeed = 0.002\ndt = 0.25\n",
+            vec!["speed = 0.002", "dt = 0.25", "a step"],
+        ),
+    ];
+    let paths: Vec<PathBuf> = configs
+        .iter()
+        .map(|(name, text, _)| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, text).unwrap();
+            p
+        })
+        .collect();
+    let mut cases: Vec<(Vec<&str>, Vec<&str>)> = Vec::new();
+    for (p, (_, _, parts)) in paths.iter().zip(&configs) {
+        let c = s(p);
+        let mut with_file = parts.clone();
+        with_file.push(c);
+        cases.extend([
+            (
+                vec![
+                    "plan", "--map", m, "--model", mo, "--at", "5,5", "--config", c, "--out", o,
+                ],
+                with_file.clone(),
+            ),
+            (
+                vec![
+                    "evaluate", "--map", m, "--model", mo, "--config", c, "--out", o,
+                ],
+                with_file.clone(),
+            ),
+            (
+                vec![
+                    "trials",
+                    "--map",
+                    m,
+                    "--model",
+                    mo,
+                    "--calibration",
+                    "--at",
+                    "5,5",
+                    "--config",
+                    c,
+                    "--out",
+                    o,
+                ],
+                with_file,
+            ),
+        ]);
+    }
+    cases.push((
+        vec![
+            "plan", "--map", m, "--model", mo, "--at", "5,5", "--t-max", "1e9", "--out", o,
+        ],
+        vec!["--t-max", "t_max = 1000000000", "steps"],
+    ));
+    assert_all_fail(&cases);
+}

@@ -82,6 +82,17 @@ impl Default for ActionParams {
     }
 }
 
+/// The step budget: t_max/Δt may be at most this many time steps (the analysers' work and
+/// memory grow with it).
+pub const MAX_STEPS: usize = 1_000_000;
+
+/// The slowest accepted robot speed v̄, in m/s.
+pub const MIN_SPEED: f64 = 1e-3;
+
+/// The shortest accepted distance per time step v̄·Δt, in metres: bounds the samples of a path
+/// (length / (v̄·Δt)).
+pub const MIN_STEP_LENGTH: f64 = 1e-3;
+
 impl ActionParams {
     /// Checks every field; returns the name of the first invalid one with what was expected.
     ///
@@ -113,7 +124,29 @@ impl ActionParams {
                 self.confidence
             ));
         }
+        if self.speed < MIN_SPEED {
+            return Err(format!(
+                "speed = {} (expected at least {MIN_SPEED} m/s)",
+                self.speed
+            ));
+        }
         let k = self.t_max / self.dt;
+        if k > MAX_STEPS as f64 {
+            return Err(format!(
+                "t_max = {} with dt = {} gives {k:.3e} steps (expected at most {MAX_STEPS}: \
+                 raise dt or lower t_max)",
+                self.t_max, self.dt
+            ));
+        }
+        if self.speed * self.dt < MIN_STEP_LENGTH {
+            return Err(format!(
+                "speed = {} with dt = {} moves {} m a step (expected at least {MIN_STEP_LENGTH} m, \
+                 which bounds the samples of a path: raise dt or speed)",
+                self.speed,
+                self.dt,
+                self.speed * self.dt
+            ));
+        }
         if (k - k.round()).abs() > 1e-9 {
             return Err(format!(
                 "t_max = {} is not a multiple of dt = {}",

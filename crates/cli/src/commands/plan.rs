@@ -150,9 +150,10 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         config.planner.actions.t_max = t;
     }
     apply_rates_flag(&mut config, a.rates.as_deref())?;
-    config
-        .validate()
-        .map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
+    config.validate().map_err(|e| match a.t_max {
+        Some(t) if e.contains("t_max") => anyhow::anyhow!("--t-max {t}: {e}"),
+        _ => anyhow::anyhow!("invalid parameters: {e}"),
+    })?;
     let strategy = Strategy::from_id(&a.strategy).with_context(|| {
         format!(
             "--strategy {:?}: expected one of {}",
