@@ -386,5 +386,15 @@ fn hostile_planner_step_budgets() {
         ],
         vec!["--t-max", "t_max = 1000000000", "steps"],
     ));
+    // The SBT time grid of `analyze` has its own budget (10^7 steps).
+    let tree = dir.path().join("tree.json");
+    let t = s(&tree);
+    cases.extend([
+        (vec!["analyze", t, "--dt", "1e-9"], vec!["--dt", "steps"]),
+        (
+            vec!["analyze", t, "--t-max", "1e9"],
+            vec!["--t-max", "steps"],
+        ),
+    ]);
     assert_all_fail(&cases);
 }
