@@ -265,7 +265,7 @@ fn routed(
 pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let (grid, engine) = check_flags(a)?;
     let text = read_text_limited(&a.tree, InputKind::Tree)
-        .with_context(|| format!("{}: cannot read the file", a.tree.display()))?;
+        .with_context(|| format!("cannot read {}", a.tree.display()))?;
     let tree = parse_tree(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
     let (plain_root, nodes) = compose(&tree, Composition::ClosedForm)?;
     // A plan's tree (plan.json) routes the return by which child succeeded (SPEC §4): honour
