@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use person_search_io::plan_file::PLAN_SCHEMA;
+use person_search_io::input::{InputKind, read_text_limited};
 use person_search_sbt::json::{parse_tree, tree_from_value};
 use person_search_sbt::{
     Analysis, Averaging, Composition, Engine, GridLaw, Law, LeafLaw, MonteCarloOptions, TimeGrid,
@@ -444,7 +445,7 @@ fn in_plan(message: &str) -> String {
 /// Runs `person-search analyze`.
 pub fn run(a: &AnalyzeArgs) -> Result<()> {
     let (grid, engine) = check_flags(a)?;
-    let text = std::fs::read_to_string(&a.tree)
+    let text = read_text_limited(&a.tree, InputKind::Tree)
         .with_context(|| format!("cannot read {}", a.tree.display()))?;
     let (input, tree, laws) =
         read_input(&text).map_err(|e| anyhow!("{}: {e}", a.tree.display()))?;
@@ -519,14 +520,14 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
         },
     };
     if a.json {
-        print!("{}", json_text(&report)?);
+        crate::out!("{}", json_text(&report)?);
     } else {
-        print_text(&report, &a.tree);
+        print_text(&report, &a.tree)?;
     }
     Ok(())
 }
 
-fn print_text(r: &Report, path: &Path) {
+fn print_text(r: &Report, path: &Path) -> Result<()> {
     let what = if r.input == "plan" {
         "the plan's tree; "
     } else {
@@ -542,7 +543,7 @@ fn print_text(r: &Report, path: &Path) {
     } else {
         ""
     };
-    println!(
+    crate::outln!(
         "tree:    {} ({what}{} leaves as written, returns included{conditions}; {} control nodes{routed})",
         path.display(),
         r.leaves,
@@ -550,7 +551,7 @@ fn print_text(r: &Report, path: &Path) {
     );
     let e = &r.engine;
     let se = |x: Option<f64>| x.map_or_else(String::new, |s| format!(" ± {s:.6}"));
-    println!(
+    crate::outln!(
         "engine:  {} on t = 0..{} s, dt {} s{}",
         e.name,
         r.t_max,
@@ -561,7 +562,7 @@ fn print_text(r: &Report, path: &Path) {
         ))
     );
     let k = r.curve.p_success.len() - 1;
-    println!(
+    crate::outln!(
         "root:    p_success(t_max) {:.6}{}  p_failure(t_max) {:.6}{}",
         e.p_success_at_t_max,
         se(r.curve.se_success.as_ref().map(|v| v[k])),
@@ -573,7 +574,7 @@ fn print_text(r: &Report, path: &Path) {
         "schedule" => "the leaves' true laws",
         _ => "sample estimates",
     };
-    println!(
+    crate::outln!(
         "         p_success {:.6}{}  p_failure {:.6}  MTTS {} s{}  MTTF {} s{}  (no horizon; {}: {model})",
         e.p_success,
         se(e.p_success_se),
@@ -585,15 +586,20 @@ fn print_text(r: &Report, path: &Path) {
         e.name
     );
     if r.nodes.len() > 1 {
-        println!(
+        crate::outln!(
             "control nodes below the root (SBT tuple composition, the same for every engine):"
         );
-        println!(
+        crate::outln!(
             "  {:<28} {:<9} {:>10} {:>10} {:>10} {:>10}",
-            "path", "type", "p_success", "p_failure", "MTTS [s]", "MTTF [s]"
+            "path",
+            "type",
+            "p_success",
+            "p_failure",
+            "MTTS [s]",
+            "MTTF [s]"
         );
         for n in r.nodes.iter().filter(|n| !n.path.is_empty()) {
-            println!(
+            crate::outln!(
                 "  {:<28} {:<9} {:>10.6} {:>10.6} {:>10} {:>10}",
                 n.path,
                 n.kind,
@@ -604,13 +610,16 @@ fn print_text(r: &Report, path: &Path) {
             );
         }
     }
-    println!("curve:");
-    println!("  {:>10} {:>10} {:>10}", "t [s]", "p_success", "p_failure");
+    crate::outln!("curve:");
+    crate::outln!("  {:>10} {:>10} {:>10}", "t [s]", "p_success", "p_failure");
     let every = k.div_ceil(10).max(1);
     for i in (0..=k).filter(|i| i % every == 0 || *i == k) {
-        println!(
+        crate::outln!(
             "  {:>10} {:>10.6} {:>10.6}",
-            r.curve.t[i], r.curve.p_success[i], r.curve.p_failure[i]
+            r.curve.t[i],
+            r.curve.p_success[i],
+            r.curve.p_failure[i]
         );
     }
+    Ok(())
 }

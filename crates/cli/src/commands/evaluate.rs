@@ -47,7 +47,7 @@ pub struct EvaluateArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output folder.
@@ -171,9 +171,7 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
             person_search_core::evaluate::MAX_STARTS
         );
     }
-    if a.threads == Some(0) {
-        bail!("--threads 0: expected at least one thread");
-    }
+    crate::commands::check_threads(a.threads)?;
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
     let eval = EvalParams {
         starts: a.starts,
@@ -207,7 +205,7 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     for (name, text) in &files {
         write_atomic(&a.out.join(name), text.as_bytes())?;
     }
-    print_summary(&summary, elapsed, &a.out);
+    print_summary(&summary, elapsed, &a.out)?;
     Ok(())
 }
 
@@ -270,16 +268,16 @@ pub fn render(
     ])
 }
 
-fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) {
+fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) -> Result<()> {
     let k = summary.times.len().saturating_sub(1);
-    println!(
+    crate::outln!(
         "{} start poses in {elapsed:.1} s; p_s,T({} s) medians:",
         summary.poses,
         summary.times.get(k).copied().unwrap_or(0.0)
     );
     for st in &summary.strategies {
         if let Some(b) = st.p_success.get(k) {
-            println!(
+            crate::outln!(
                 "  {:<11} {:.3} [{:.3}, {:.3}]   exact {:.3}",
                 st.strategy.id(),
                 b.median,
@@ -290,15 +288,16 @@ fn print_summary(summary: &EvalSummary, elapsed: f64, out: &std::path::Path) {
         }
     }
     if let Some(c) = summary.psbt_vs_best_other.last() {
-        println!(
+        crate::outln!(
             "  psbt − {} = {:+.4} on average ({:+.1} %)",
             c.best_other.id(),
             c.mean_difference,
             c.relative_percent
         );
     }
-    println!(
+    crate::outln!(
         "wrote {}/results.csv, summary.json, summary.md, success.svg, success_exact.svg, mtts.svg",
         out.display()
     );
+    Ok(())
 }

@@ -20,6 +20,7 @@ use person_search_core::execution::trials::{
 use person_search_core::planner::Strategy;
 use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
 use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::input::{InputKind, read_text_limited};
 use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
 use person_search_io::trials_file::{
@@ -127,7 +128,7 @@ pub struct TrialsArgs {
     /// always added (default: the quarters of t_max, 50,100,150,200).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub checkpoints: Option<Vec<String>>,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output folder for runs.csv, table.json, table.md, time.svg, calibration.json,
@@ -194,7 +195,7 @@ fn parse_places(a: &TrialsArgs) -> Result<Vec<HelpPlace>> {
 fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(People, Vec<String>)> {
     let mut warnings = Vec::new();
     if let Some(path) = &a.truth {
-        let text = std::fs::read_to_string(path)
+        let text = read_text_limited(path, InputKind::World)
             .with_context(|| format!("{}: cannot read the file", path.display()))?;
         let schema = serde_json::from_str::<serde_json::Value>(&text)
             .ok()
@@ -263,7 +264,7 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         &done.calibration,
         done.elapsed,
         &a.out,
-    );
+    )?;
     Ok(())
 }
 
@@ -340,9 +341,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     if a.runs == 0 || a.runs > 1_000_000 {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
-    if a.threads == Some(0) {
-        bail!("--threads 0: expected at least one thread");
-    }
+    crate::commands::check_threads(a.threads)?;
     let base = config.simulation;
     let sight = match a.sight.as_deref() {
         Some(text) => Sight::from_id(text.trim())
@@ -592,9 +591,9 @@ fn print_summary(
     calibration: &Calibration,
     elapsed: f64,
     out: &Path,
-) {
-    println!("{} runs in {elapsed:.1} s", trials.records.len());
-    println!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
+) -> Result<()> {
+    crate::outln!("{} runs in {elapsed:.1} s", trials.records.len());
+    crate::outln!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
     for r in rows {
         let tr = r.t_r.map_or_else(
             || "-".to_string(),
@@ -606,7 +605,7 @@ fn print_summary(
         let mu = r
             .mu_r_inv
             .map_or_else(|| "-".to_string(), |s| format!("{:.1}", s.mean));
-        println!(
+        crate::outln!(
             "{:<12} {:<11} {:>5.1} %  {:<16} {:<13} {}",
             trials.places[r.place].name,
             method_name(r.strategy),
@@ -618,7 +617,7 @@ fn print_summary(
     }
     let t_max = calibration.checkpoints.last().copied().unwrap_or(0.0);
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
-    println!(
+    crate::outln!(
         "calibration: mean |exact p_s,T({t_max} s) - share back by {t_max} s| = {} over {} \
          place x method cells; Brier score {} (exact), {} (own engine)",
         fmt(calibration.mean_abs_gap_t_max()),
@@ -627,11 +626,12 @@ fn print_summary(
         fmt(calibration.overall.brier_predicted),
     );
     for w in &trials.warnings {
-        println!("warning: {w}");
+        crate::outln!("warning: {w}");
     }
-    println!(
+    crate::outln!(
         "wrote {}/runs.csv, table.json, table.md, time.svg, calibration.json, calibration.md, \
          calibration.svg",
         out.display()
     );
+    Ok(())
 }
