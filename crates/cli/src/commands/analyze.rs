@@ -19,8 +19,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
-use person_search_io::plan_file::PLAN_SCHEMA;
 use person_search_io::input::{InputKind, read_text_limited};
+use person_search_io::plan_file::PLAN_SCHEMA;
 use person_search_sbt::json::{parse_tree, tree_from_value};
 use person_search_sbt::{
     Analysis, Averaging, Composition, Engine, GridLaw, Law, LeafLaw, MonteCarloOptions, TimeGrid,
