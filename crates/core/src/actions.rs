@@ -425,12 +425,7 @@ impl SearchAction {
         params: &ActionParams,
         dist_to_help: &dyn Fn(Point) -> f64,
     ) -> Self {
-        let length = polyline_length(polyline);
-        let step = params.speed * params.dt;
-        let n = (length / step - 1e-9).ceil().max(0.0) as usize;
-        let points: Vec<Point> = (0..=n)
-            .map(|k| point_at(polyline, (k as f64 * step).min(length)))
-            .collect();
+        let (length, points) = sample_path(polyline, params);
         let rates: Vec<f64> = points
             .iter()
             .map(|&p| rates.disc_rate(p, params.detection_radius).max(0.0))
@@ -460,12 +455,7 @@ impl SearchAction {
         params: &ActionParams,
         dist_to_help: &dyn Fn(Point) -> f64,
     ) -> Self {
-        let length = polyline_length(polyline);
-        let step = params.speed * params.dt;
-        let n = (length / step - 1e-9).ceil().max(0.0) as usize;
-        let points: Vec<Point> = (0..=n)
-            .map(|k| point_at(polyline, (k as f64 * step).min(length)))
-            .collect();
+        let (length, points) = sample_path(polyline, params);
         let dt = params.dt;
         let mut spent: Vec<((usize, usize), f64)> = Vec::new();
         let mut yaw = polyline
@@ -689,6 +679,18 @@ impl ReturnAction {
         success[d_end] = (-h * duration).exp();
         StepLaw { success, failure }
     }
+}
+
+/// A search's path length and its sample points x_k at arc length v̄·kΔt,
+/// k = 0..⌈l/(v̄Δt)⌉ (the last one is the path's end).
+fn sample_path(polyline: &[Point], params: &ActionParams) -> (f64, Vec<Point>) {
+    let length = polyline_length(polyline);
+    let step = params.speed * params.dt;
+    let n = (length / step - 1e-9).ceil().max(0.0) as usize;
+    let points = (0..=n)
+        .map(|k| point_at(polyline, (k as f64 * step).min(length)))
+        .collect();
+    (length, points)
 }
 
 /// Length of a polyline in metres.

@@ -27,7 +27,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ModelError, RateField, TimeBins};
+use super::{ModelError, RateField, TimeBins, check_number};
 use crate::grid::{GridGeometry, Point};
 
 /// Number of search headings (every 45°, heading 0 along the model grid's +x axis).
@@ -98,22 +98,7 @@ impl FoundParams {
     /// # Errors
     /// [`ModelError::BadParam`] naming the first invalid field.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let check = |name: &'static str, v: f64, positive: bool| {
-            let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
-            if ok {
-                Ok(())
-            } else {
-                Err(ModelError::BadParam {
-                    name,
-                    value: v,
-                    expected: if positive {
-                        "a positive finite number"
-                    } else {
-                        "a finite number >= 0"
-                    },
-                })
-            }
-        };
+        let check = check_number;
         check("confirm_time", self.confirm_time, true)?;
         check("detection_radius", self.detection_radius, true)?;
         check("speed", self.speed, true)?;

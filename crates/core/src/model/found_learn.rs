@@ -31,7 +31,9 @@ use rayon::prelude::*;
 use super::PeopleModel;
 use super::field::for_each_disc_row;
 use super::found::{FoundLayer, FoundParams, HEADINGS, heading_vector};
-use super::learn::{LearnError, LearnParams, Pose, PoseCursor, TrackPoint, check_poses};
+use super::learn::{
+    LearnError, LearnParams, Pose, PoseCursor, TrackPoint, check_mask, check_poses,
+};
 use crate::grid::{GridGeometry, Point};
 use crate::sight::Sightlines;
 
@@ -113,7 +115,7 @@ pub fn learn_found_from_robot(
 ) -> Result<FoundStats, LearnError> {
     learn.validate()?;
     found.validate().map_err(LearnError::Param)?;
-    check_len(model, free)?;
+    check_mask(model, free)?;
     check_poses(poses)?;
     let g = *model.geometry();
     let r = found.detection_radius;
@@ -174,7 +176,7 @@ pub fn learn_found_static(
 ) -> Result<FoundStats, LearnError> {
     learn.validate()?;
     found.validate().map_err(LearnError::Param)?;
-    check_len(model, mask)?;
+    check_mask(model, mask)?;
     let g = *model.geometry();
     let (start, end) = if let Some((s, e)) = span {
         if !(s.is_finite() && e.is_finite() && s <= e) {
@@ -210,17 +212,6 @@ pub fn learn_found_static(
     let (layer, stats) = count(&setup, &watches, tracks)?;
     model.set_found(layer).map_err(LearnError::Param)?;
     Ok(stats)
-}
-
-fn check_len(model: &PeopleModel, mask: &[bool]) -> Result<(), LearnError> {
-    if mask.len() == model.cell_count() {
-        Ok(())
-    } else {
-        Err(LearnError::MaskLength {
-            got: mask.len(),
-            expected: model.cell_count(),
-        })
-    }
 }
 
 fn step_span(first: f64, last: f64, learn: &LearnParams) -> Result<(i64, i64), LearnError> {

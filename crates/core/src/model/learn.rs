@@ -24,7 +24,7 @@ use thiserror::Error;
 
 use super::field::for_each_disc_row;
 use super::tracks::{TrackStats, track_events};
-use super::{ModelError, PeopleModel};
+use super::{ModelError, PeopleModel, check_number};
 use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 
 /// A robot pose from the log, map frame.
@@ -99,22 +99,7 @@ impl LearnParams {
     /// # Errors
     /// [`LearnError::Param`] naming the first invalid field.
     pub fn validate(&self) -> Result<(), LearnError> {
-        let check = |name: &'static str, v: f64, positive: bool| {
-            let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
-            if ok {
-                Ok(())
-            } else {
-                Err(LearnError::Param(ModelError::BadParam {
-                    name,
-                    value: v,
-                    expected: if positive {
-                        "a positive finite number"
-                    } else {
-                        "a finite number >= 0"
-                    },
-                }))
-            }
-        };
+        let check = |name, v, positive| check_number(name, v, positive).map_err(LearnError::Param);
         check("step", self.step, true)?;
         check("training_range", self.training_range, false)?;
         check("max_pose_gap", self.max_pose_gap, false)?;
@@ -541,7 +526,7 @@ pub fn learn_static(
     Ok(stats)
 }
 
-fn check_mask(model: &PeopleModel, mask: &[bool]) -> Result<(), LearnError> {
+pub(super) fn check_mask(model: &PeopleModel, mask: &[bool]) -> Result<(), LearnError> {
     if mask.len() == model.cell_count() {
         Ok(())
     } else {

@@ -694,6 +694,24 @@ fn check_cell_size(geometry: &GridGeometry, params: &ModelParams) -> Result<(), 
     Ok(())
 }
 
+/// A parameter `name` = `v` that must be finite and positive (or ≥ 0 when not `positive`).
+pub(crate) fn check_number(name: &'static str, v: f64, positive: bool) -> Result<(), ModelError> {
+    let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
+    if ok {
+        Ok(())
+    } else {
+        Err(ModelError::BadParam {
+            name,
+            value: v,
+            expected: if positive {
+                "a positive finite number"
+            } else {
+                "a finite number >= 0"
+            },
+        })
+    }
+}
+
 fn variance(a: f64, b: f64) -> f64 {
     a / (b * b)
 }
