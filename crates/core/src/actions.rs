@@ -333,30 +333,50 @@ impl WaitAction {
     /// p the probability of finding someone by T′ and the mean taken over the true law.
     pub fn tuple(&self, params: &ActionParams) -> Tuple {
         if !self.is_paper() {
-            let law = self.law(params);
-            let p = law.p_success();
-            let mean: f64 = law
-                .success
-                .iter()
-                .enumerate()
-                .map(|(d, m)| d as f64 * params.dt * m)
-                .sum::<f64>();
-            return if p > 1e-15 {
-                Tuple {
-                    p_success: p.min(1.0),
-                    p_failure: (1.0 - p).max(0.0),
-                    mu: Some(p / mean.max(params.dt * p)),
-                    nu: (p < 1.0).then_some(1.0 / self.timeout),
-                }
-            } else {
-                Tuple {
-                    p_success: 0.0,
-                    p_failure: 1.0,
-                    mu: None,
-                    nu: Some(1.0 / self.timeout),
-                }
-            };
+            return self.tuple_of_law(&self.law(params), params);
         }
+        self.paper_tuple(params)
+    }
+
+    /// The tuple and the true law, the law computed once.
+    pub fn tuple_and_law(&self, params: &ActionParams) -> (Tuple, StepLaw) {
+        let law = self.law(params);
+        let tuple = if self.is_paper() {
+            self.paper_tuple(params)
+        } else {
+            self.tuple_of_law(&law, params)
+        };
+        (tuple, law)
+    }
+
+    /// The found-layer tuple from the true law (see [`Self::tuple`]).
+    fn tuple_of_law(&self, law: &StepLaw, params: &ActionParams) -> Tuple {
+        let p = law.p_success();
+        let mean: f64 = law
+            .success
+            .iter()
+            .enumerate()
+            .map(|(d, m)| d as f64 * params.dt * m)
+            .sum::<f64>();
+        if p > 1e-15 {
+            Tuple {
+                p_success: p.min(1.0),
+                p_failure: (1.0 - p).max(0.0),
+                mu: Some(p / mean.max(params.dt * p)),
+                nu: (p < 1.0).then_some(1.0 / self.timeout),
+            }
+        } else {
+            Tuple {
+                p_success: 0.0,
+                p_failure: 1.0,
+                mu: None,
+                nu: Some(1.0 / self.timeout),
+            }
+        }
+    }
+
+    /// The paper's tuple (p′, 1 − p′, μ_w, 1/T′), or (0, 1, –, 1/t_max) when μ_w = 0.
+    fn paper_tuple(&self, params: &ActionParams) -> Tuple {
         if self.mu_w > 0.0 {
             Tuple {
                 p_success: params.confidence,
@@ -430,16 +450,7 @@ impl SearchAction {
             .iter()
             .map(|&p| rates.disc_rate(p, params.detection_radius).max(0.0))
             .collect();
-        let mut a = Self {
-            from,
-            to,
-            length,
-            points,
-            rates,
-            return_distance: 0.0,
-        };
-        a.return_distance = a.expected_return(params, dist_to_help);
-        a
+        Self::with_rates(from, to, length, points, rates, params, dist_to_help)
     }
 
     /// The search along `polyline` on the found-person layer: the per-step rates are the
@@ -499,6 +510,19 @@ impl SearchAction {
                 }
             }
         }
+        Self::with_rates(from, to, length, points, rates, params, dist_to_help)
+    }
+
+    /// The search with its sample points and per-step rates, its return distance computed.
+    fn with_rates(
+        from: usize,
+        to: usize,
+        length: f64,
+        points: Vec<Point>,
+        rates: Vec<f64>,
+        params: &ActionParams,
+        dist_to_help: &dyn Fn(Point) -> f64,
+    ) -> Self {
         let mut a = Self {
             from,
             to,

@@ -226,11 +226,7 @@ pub fn calibrate(trials: &Trials, strategies: &[Strategy]) -> Calibration {
     let mut cells = Vec::new();
     for p in 0..trials.places.len() {
         for &s in strategies {
-            let runs: Vec<&RunRecord> = trials
-                .records
-                .iter()
-                .filter(|r| r.place == p && r.strategy == s)
-                .collect();
+            let runs = trials.runs_of(p, s);
             if runs.is_empty() {
                 continue;
             }

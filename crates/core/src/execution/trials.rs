@@ -399,6 +399,16 @@ pub struct Trials {
     pub checkpoints: Vec<f64>,
 }
 
+impl Trials {
+    /// The runs of one help location and strategy, in run order.
+    pub fn runs_of(&self, place: usize, strategy: Strategy) -> Vec<&RunRecord> {
+        self.records
+            .iter()
+            .filter(|r| r.place == place && r.strategy == strategy)
+            .collect()
+    }
+}
+
 /// The inputs of the trials.
 #[derive(Debug, Clone, Copy)]
 pub struct TrialInputs<'a> {
@@ -770,11 +780,7 @@ pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
     let mut rows = Vec::new();
     for p in 0..trials.places.len() {
         for &s in strategies {
-            let runs: Vec<&RunRecord> = trials
-                .records
-                .iter()
-                .filter(|r| r.place == p && r.strategy == s)
-                .collect();
+            let runs = trials.runs_of(p, s);
             let ok: Vec<&RunRecord> = runs.iter().copied().filter(|r| r.outcome.success).collect();
             let of = |v: Vec<f64>| Summary::of(&v);
             let mut ends = [0; 4];

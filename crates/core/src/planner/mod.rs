@@ -871,15 +871,7 @@ impl ActionSet {
                     .path_to_source(space, to)
                     .ok_or(PlannerError::NoPath { from: i, to: j })?;
                 grid.cells.reverse();
-                let points = grid.polyline(&g);
-                let length = grid.length_m(g.resolution());
-                PlannedPath {
-                    grid,
-                    points,
-                    length,
-                    start_moved: 0.0,
-                    goal_moved: 0.0,
-                }
+                PlannedPath::new(&g, grid, 0.0, 0.0)
             } else {
                 let a = g.index_of(places[i].point);
                 let b = g.index_of(places[j].point);
@@ -887,15 +879,7 @@ impl ActionSet {
                     .zip(b)
                     .and_then(|(a, b)| astar.search(space, a, b))
                     .ok_or(PlannerError::NoPath { from: i, to: j })?;
-                let points = grid.polyline(&g);
-                let length = grid.length_m(g.resolution());
-                PlannedPath {
-                    grid,
-                    points,
-                    length,
-                    start_moved: 0.0,
-                    goal_moved: 0.0,
-                }
+                PlannedPath::new(&g, grid, 0.0, 0.0)
             };
             Ok(path)
         };
@@ -1046,9 +1030,10 @@ impl ActionSet {
         let (tuple, law, ret) = match step {
             Step::Wait { place } => {
                 let w = &self.waits[place];
+                let (tuple, law) = w.tuple_and_law(p);
                 (
-                    w.tuple(p),
-                    w.law(p),
+                    tuple,
+                    law,
                     ReturnAction {
                         distance: w.return_distance,
                     },

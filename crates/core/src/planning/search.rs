@@ -258,7 +258,9 @@ pub struct PlannedPath {
 }
 
 impl PlannedPath {
-    fn new(geometry: &GridGeometry, grid: GridPath, start_moved: f64, goal_moved: f64) -> Self {
+    /// The path of `grid` on `geometry`: its polyline and length, with the distances its ends
+    /// were moved to reach free space.
+    pub fn new(geometry: &GridGeometry, grid: GridPath, start_moved: f64, goal_moved: f64) -> Self {
         let points = grid.polyline(geometry);
         let length = grid.length_m(geometry.resolution());
         Self {
