@@ -287,7 +287,7 @@ impl WaitAction {
         let Some(f) = field.wait_at(at) else {
             return w;
         };
-        w.mu_w = f.rate();
+        w.mu_w = f.rate_after_empty();
         w.present = f.present.clamp(0.0, 1.0);
         let shape = f.mixture_shape();
         w.shape = Some(shape);

@@ -74,16 +74,19 @@ fn tracks(seed: u64) -> Vec<TrackPoint> {
 }
 
 fn learned() -> (PeopleModel, PeopleModel) {
+    learn_from(&tracks(7))
+}
+
+fn learn_from(tr: &[TrackPoint]) -> (PeopleModel, PeopleModel) {
     let grid = hall();
     let params = ModelParams {
         bin_length: 86_400.0,
         ..ModelParams::default()
     };
-    let tr = tracks(7);
     let mut plain = PeopleModel::over_map(&grid, &params).unwrap();
     let free = free_cells(&grid, plain.geometry());
     let learn = LearnParams::default();
-    learn_static(&mut plain, &free, &tr, Some((0.0, SPAN)), &learn).unwrap();
+    learn_static(&mut plain, &free, tr, Some((0.0, SPAN)), &learn).unwrap();
     let mut with = plain.clone();
     let found = FoundParams {
         join_gap: 0.0,
@@ -94,7 +97,7 @@ fn learned() -> (PeopleModel, PeopleModel) {
         &mut with,
         &sight,
         &free,
-        &tr,
+        tr,
         Some((0.0, SPAN)),
         &learn,
         &found,
@@ -163,6 +166,35 @@ fn learning_recovers_known_stayers_and_passers_and_leaves_the_occurrence_layer_a
         .max_by(|&a, &b| f.scores().rate(a).total_cmp(&f.scores().rate(b)))
         .unwrap();
     assert!(g.index_centre(best).distance(Point::new(5.5, 6.5)) <= 2.0);
+}
+
+#[test]
+fn people_who_come_together_are_one_chance_not_several() {
+    // Every person of the first two hours comes as a group of three walking as one: a waiting
+    // robot sees the place turn busy once, a searching robot stops at the first of them, so
+    // the found layer's counts are those of people coming alone (counting each member would
+    // triple the search finds and promise three independent chances).
+    let alone: Vec<TrackPoint> = tracks(7).into_iter().filter(|p| p.t < 7200.0).collect();
+    let mut groups = alone.clone();
+    for k in 1..3u64 {
+        groups.extend(alone.iter().map(|p| TrackPoint {
+            track: p.track + k * 1_000_000,
+            ..*p
+        }));
+    }
+    groups.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
+    let (_, a) = learn_from(&alone);
+    let (_, b) = learn_from(&groups);
+    let (la, lb) = (a.found().unwrap(), b.found().unwrap());
+    let mut finds = 0.0;
+    for c in 0..a.geometry().len() {
+        let (x, y) = (la.at(c, 0), lb.at(c, 0));
+        assert_eq!(x.wait_n, y.wait_n, "cell {c}");
+        assert_eq!(x.wait_present, y.wait_present, "cell {c}");
+        assert_eq!(x.search_n, y.search_n, "cell {c}");
+        finds += x.search_n.iter().sum::<f64>();
+    }
+    assert!(finds > 100.0, "{finds}");
 }
 
 #[test]

@@ -623,15 +623,35 @@ impl WaitFound {
         1.0 / ((1.0 + 1.0 / self.alpha) * (1.0 + self.dispersion) - 1.0)
     }
 
+    /// The mean arrival rate given that nobody findable was there when the robot arrived.
+    ///
+    /// Presence and arrivals share the factor Z of the predictive mixture (Gamma of shape a =
+    /// [`Self::mixture_shape`] and mean 1): a busy time brings both. With P(nobody there | Z) =
+    /// e^(−cZ), c fitted so that E[e^(−cZ)] = (1 + c/a)^(−a) = 1 − p0, finding the place
+    /// empty updates Z to a Gamma of shape a and rate a + c, so the arrivals that follow come
+    /// at the mean rate λ·a/(a + c) with the same shape (`docs/found-model.md`, "Presence and
+    /// arrivals share the time factor"). Taking the two as independent would count a wait's
+    /// two chances (someone there, someone coming) twice at places that are busy at some times
+    /// and empty at others.
+    pub fn rate_after_empty(&self) -> f64 {
+        let a = self.mixture_shape();
+        let rest = (1.0 - self.present).clamp(0.0, 1.0);
+        if rest <= 0.0 {
+            return 0.0;
+        }
+        let c = a * (rest.powf(-1.0 / a) - 1.0);
+        self.rate() * a / (a + c)
+    }
+
     /// Posterior predictive probability that nobody has been found `t` seconds after arrival:
-    /// 1 before τ, then (1 − p0)·(1 + λ(t − τ)/a)^−a with λ = α/β and a the
-    /// [`Self::mixture_shape`].
+    /// 1 before τ, then (1 − p0)·(1 + λ′(t − τ)/a)^−a with λ′ the
+    /// [`Self::rate_after_empty`] and a the [`Self::mixture_shape`].
     pub fn survival(&self, t: f64, tau: f64) -> f64 {
         if t < tau {
             return 1.0;
         }
         let a = self.mixture_shape();
-        (1.0 - self.present) * (1.0 + self.rate() * (t - tau) / a).powf(-a)
+        (1.0 - self.present) * (1.0 + self.rate_after_empty() * (t - tau) / a).powf(-a)
     }
 
     /// The planner's ranking value of the cell: the constant rate that finds someone with the
@@ -776,8 +796,18 @@ mod tests {
         };
         assert_eq!(w.survival(2.9, 3.0), 1.0);
         assert!((w.survival(3.0, 3.0) - 0.8).abs() < 1e-15);
+        // Presence and arrivals share the factor: with a = α = 2.5 (no time spread) and c
+        // from (1 + c/a)^(−a) = 0.8, the joint survival is (1 + (c + λu)/a)^(−a), λu = 25/101.
         let s = w.survival(13.0, 3.0);
-        assert!((s - 0.8 * (101.0f64 / 111.0).powf(2.5)).abs() < 1e-15);
+        let c = 2.5 * (0.8f64.powf(-1.0 / 2.5) - 1.0);
+        assert!((s - (1.0 + (c + 25.0 / 101.0) / 2.5).powf(-2.5)).abs() < 1e-15);
+        // Finding the place empty is news of a quiet time: more survival than the two taken
+        // as independent, 0.8·(101/111)^2.5.
+        assert!(s > 0.8 * (101.0f64 / 111.0).powf(2.5) + 1e-3);
+        assert!((w.rate_after_empty() - 2.5 / 101.0 * 2.5 / (2.5 + c)).abs() < 1e-15);
+        // Nobody ever there: the rate is the posterior's.
+        let empty = WaitFound { present: 0.0, ..w };
+        assert_eq!(empty.rate_after_empty(), empty.rate());
         let score = w.score(3.0);
         assert!((score - (-(w.survival(63.0, 3.0)).ln() / 63.0)).abs() < 1e-15);
     }

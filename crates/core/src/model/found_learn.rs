@@ -562,12 +562,12 @@ fn count(
         }
     }
     let reach = r + f.speed * h;
-    // Tracks are independent: each one's finds are collected in parallel and added in track
-    // order (the sums are of whole numbers, so the result does not depend on the threads).
-    let finds: Vec<Vec<(usize, usize, usize)>> = tracks
+    // Tracks are independent: each one's finds are collected in parallel, then sorted (the
+    // result does not depend on the threads).
+    let finds: Vec<Vec<(i64, usize, usize, usize)>> = tracks
         .par_iter()
         .map(|tr| {
-            let mut out: Vec<(usize, usize, usize)> = Vec::new();
+            let mut out: Vec<(i64, usize, usize, usize)> = Vec::new();
             let mut cands: Vec<usize> = Vec::new();
             {
                 let (ta, tb) = (tr.first as f64 * dt, tr.last() as f64 * dt);
@@ -620,7 +620,7 @@ fn count(
                                 let since = *run.get_or_insert(u);
                                 if u - since + eps >= tau {
                                     if u >= uc - h - eps {
-                                        out.push((c, bin_of_step(k), d));
+                                        out.push((k, c, bin_of_step(k), d));
                                     }
                                     break;
                                 }
@@ -632,7 +632,14 @@ fn count(
             out
         })
         .collect();
-    for (c, b, d) in finds.into_iter().flatten() {
+    // A pass finds someone or nobody: people who come by together (a group, a queue) make
+    // one find, not one each, because the robot stops at the first; counting every person
+    // would treat a group of three as three independent chances (`docs/found-model.md`,
+    // "Searching").
+    let mut finds: Vec<(i64, usize, usize, usize)> = finds.into_iter().flatten().collect();
+    finds.sort_unstable();
+    finds.dedup();
+    for (_, c, b, d) in finds {
         layer.at_mut(c, b).search_n[d] += 1.0;
         stats.search_finds += 1.0;
     }
