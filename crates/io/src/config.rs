@@ -5,6 +5,7 @@
 //! ```toml
 //! [map]
 //! robot_radius = 0.3        # m; obstacles and unknown space are inflated by it
+//! frame_id = "map"          # ROS frame id of the poses and paths in tree.xml
 //!
 //! [model]                   # the people occurrence model
 //! cell_size = 1.0           # m
@@ -63,16 +64,22 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Map-related parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapParams {
     /// Robot radius in metres (default: 0.3): obstacles and unknown space are inflated by it.
     pub robot_radius: f64,
+    /// The map's ROS frame id (default: `map`; a map_server YAML has none), written into the
+    /// PoseStamped and Path ports of `tree.xml`.
+    pub frame_id: String,
 }
 
 impl Default for MapParams {
     fn default() -> Self {
-        Self { robot_radius: 0.3 }
+        Self {
+            robot_radius: 0.3,
+            frame_id: crate::bt_xml::DEFAULT_FRAME_ID.into(),
+        }
     }
 }
 
@@ -136,6 +143,8 @@ impl Config {
                 "[map] robot_radius = {r} (expected a number of metres >= 0)"
             ));
         }
+        crate::bt_xml::check_frame_id(&self.map.frame_id)
+            .map_err(|e| format!("[map] frame_id: {e}"))?;
         self.model.validate().map_err(|e| format!("[model] {e}"))?;
         self.learn.validate().map_err(|e| format!("[learn] {e}"))?;
         self.found.validate().map_err(|e| format!("[found] {e}"))?;
@@ -206,13 +215,15 @@ mod tests {
     fn partial_files_keep_the_other_defaults() {
         let c = parse_config(
             "c.toml",
-            "[planner]\nplaces = 4\n[planner.actions]\nspeed = 0.8\n[map]\nrobot_radius = 0.25\n",
+            "[planner]\nplaces = 4\n[planner.actions]\nspeed = 0.8\n[map]\nrobot_radius = 0.25\n\
+             frame_id = \"odom\"\n",
         )
         .unwrap();
         assert_eq!(c.planner.places, 4);
         assert_eq!(c.planner.actions.speed, 0.8);
         assert_eq!(c.planner.actions.t_max, 200.0);
         assert_eq!(c.map.robot_radius, 0.25);
+        assert_eq!(c.map.frame_id, "odom");
         assert_eq!(c.model, ModelParams::default());
     }
 
@@ -225,6 +236,7 @@ mod tests {
             ("[planner.actions]\nconfidence = 0.5\n", "confidence"),
             ("[planner.actions]\nt_max = 200.5\n", "t_max"),
             ("[map]\nrobot_radius = -1\n", "robot_radius"),
+            ("[map]\nframe_id = \"a;b\"\n", "frame_id"),
             ("[model]\ncell_size = 0\n", "cell_size"),
             ("[learn]\nstep = -1\n", "step"),
             ("[simulation]\ndt = 0.5\n", "dt"),

@@ -10,7 +10,7 @@ use person_search_core::model::PeopleModel;
 use person_search_core::planner::{Plan, PlanRates, RatesChoice, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_io::atomic::{create_dir, write_atomic};
-use person_search_io::bt_xml::{from_plan, write_tree};
+use person_search_io::bt_xml::{ExportOptions, check_frame_id, export, facing_yaws, write_tree};
 use person_search_io::config::{Config, read_config};
 use person_search_io::map::{LoadedMap, load_map};
 use person_search_io::model_file::read_model;
@@ -55,6 +55,10 @@ pub struct PlanArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
+    /// ROS frame id of the poses and paths in tree.xml (overrides `[map] frame_id`; default
+    /// `map`).
+    #[arg(long)]
+    pub frame_id: Option<String>,
     /// Output folder for tree.xml, plan.json and plan.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -150,6 +154,10 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         config.planner.actions.t_max = t;
     }
     apply_rates_flag(&mut config, a.rates.as_deref())?;
+    if let Some(id) = &a.frame_id {
+        check_frame_id(id).map_err(|e| anyhow::anyhow!("--frame-id {id:?}: {e}"))?;
+        config.map.frame_id.clone_from(id);
+    }
     config.validate().map_err(|e| match a.t_max {
         Some(t) if e.contains("t_max") => anyhow::anyhow!("--t-max {t}: {e}"),
         _ => anyhow::anyhow!("invalid parameters: {e}"),
@@ -214,7 +222,15 @@ impl PlanFiles {
             engine.name(),
             headline.2
         );
-        let xml = write_tree(&from_plan(plan), Some(&comment));
+        let export_options = ExportOptions {
+            frame_id: config.map.frame_id.clone(),
+            wait_yaws: facing_yaws(
+                plan,
+                world.rates.field(),
+                config.planner.actions.detection_radius,
+            ),
+        };
+        let xml = write_tree(&export(plan, &export_options), Some(&comment));
         let parameters = serde_json::to_value(&config.planner)?;
         let json = json_text(&plan_json(plan, &prediction, &exact, parameters, inputs))?;
         let title = format!(
