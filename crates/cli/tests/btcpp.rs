@@ -52,7 +52,7 @@ fn world() -> (PlanningSpace, RateField) {
     )
 }
 
-fn to_scripted(node: &XmlNode, scripts: &[(String, Vec<Status>)]) -> Tree<ScriptedLeaf> {
+pub fn to_scripted(node: &XmlNode, scripts: &[(String, Vec<Status>)]) -> Tree<ScriptedLeaf> {
     match node {
         XmlNode::Sequence { children, .. } => {
             Tree::Sequence(children.iter().map(|c| to_scripted(c, scripts)).collect())
@@ -72,7 +72,7 @@ fn to_scripted(node: &XmlNode, scripts: &[(String, Vec<Status>)]) -> Tree<Script
     }
 }
 
-fn leaf_names(node: &XmlNode, out: &mut Vec<String>) {
+pub fn leaf_names(node: &XmlNode, out: &mut Vec<String>) {
     match node {
         XmlNode::Sequence { children, .. } | XmlNode::Fallback { children, .. } => {
             for c in children {

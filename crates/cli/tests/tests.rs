@@ -2,6 +2,7 @@
 
 mod analyze;
 mod btcpp;
+mod btcpp_cpp;
 mod config;
 mod demo;
 mod evaluate;

@@ -367,7 +367,7 @@ fn pose_from_fields(f: &[&str]) -> Result<PoseStamped, String> {
     for (k, t) in f[2..9].iter().enumerate() {
         v[k] = t
             .parse::<f64>()
-            .map_err(|_| format!("field {:?} is not a number", t))?;
+            .map_err(|_| format!("field {t:?} is not a number"))?;
     }
     Ok(PoseStamped {
         stamp,
@@ -397,7 +397,7 @@ pub fn parse_pose_stamped(text: &str) -> Result<PoseStamped, String> {
 /// A message naming the bad field.
 pub fn parse_path(text: &str) -> Result<(String, Vec<PoseStamped>), String> {
     let f: Vec<&str> = text.split(';').collect();
-    if f.len() < 2 || (f.len() - 2) % 9 != 0 {
+    if f.len() < 2 || !(f.len() - 2).is_multiple_of(9) {
         return Err(format!("{} fields, expected 2 + 9·n", f.len()));
     }
     f[0].parse::<i64>()
