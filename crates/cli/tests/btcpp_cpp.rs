@@ -138,7 +138,7 @@ fn harness() -> Option<PathBuf> {
                     ])
                     .arg(format!(
                         "-DCMAKE_INSTALL_PREFIX={}",
-                        lib.join("install").display()
+                        tmp.join("install").display()
                     )),
                 "cmake configure (BehaviorTree.CPP)",
             )?;
@@ -149,13 +149,16 @@ fn harness() -> Option<PathBuf> {
                     .args(["-j2"]),
                 "cmake build (BehaviorTree.CPP)",
             )?;
-            // Installed straight into the final prefix: the directory appears when complete.
             sh(
                 Command::new("cmake")
                     .arg("--install")
                     .arg(tmp.join("build")),
                 "cmake install (BehaviorTree.CPP)",
-            )
+            )?;
+            // The complete install appears at once (its CMake package is relocatable).
+            let _ = std::fs::remove_dir_all(&lib);
+            std::fs::create_dir_all(&lib).map_err(|e| e.to_string())?;
+            std::fs::rename(tmp.join("install"), lib.join("install")).map_err(|e| e.to_string())
         };
         let r = build();
         let _ = std::fs::remove_dir_all(&tmp);
