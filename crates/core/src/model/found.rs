@@ -175,13 +175,19 @@ pub struct FoundLayer {
     /// Per (bin, cell): the local prior mean rates for waiting and per heading for searching
     /// (derived; empty before [`Self::localize`]).
     local: Vec<LocalMeans>,
+    /// Per bin: the shapes (wait, search) of the local priors ([`fit_local_shape`]; derived,
+    /// empty before [`Self::localize`]).
+    local_shapes: Vec<(f64, f64)>,
 }
 
 /// The prior mean rates of one (cell, bin) from its neighbours (see [`FoundLayer::localize`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct LocalMeans {
     wait: f64,
+    /// Variance of `wait` as an estimate (its neighbours' posterior variance).
+    wait_var: f64,
     search: [f64; HEADINGS],
+    search_var: [f64; HEADINGS],
 }
 
 /// The Gamma priors of one bin, fitted to the counts of all observed cells (empirical Bayes),
@@ -223,6 +229,31 @@ fn fit_prior(pairs: &[(f64, f64)], alpha0: f64, beta0: f64) -> (f64, f64) {
     (a, a / m)
 }
 
+/// The shape a of a local prior, fitted by the method of moments to counts n in exposures e
+/// of cells whose neighbourhood mean rate is m (an estimate of variance v): a cell's rate lies
+/// around m with variance m²/a, so E[(n − m e)²] = n̄ + e²m²/a + e²v and
+/// 1/a = Σ((n − m e)² − n − e²v) / Σ(m e)² (clamped to a ∈ [0.05, 1000]). `None` with fewer
+/// than [`MIN_FIT`] cells.
+fn fit_local_shape(cells: &[(f64, f64, f64, f64)]) -> Option<f64> {
+    if cells.len() < MIN_FIT {
+        return None;
+    }
+    let (mut num, mut den) = (0.0, 0.0);
+    for &(n, e, m, v) in cells {
+        num += (n - m * e).powi(2) - n - e * e * v;
+        den += (m * e).powi(2);
+    }
+    if den <= 0.0 {
+        return None;
+    }
+    let inv = (num / den).max(0.0);
+    Some(if inv > 0.0 {
+        (1.0 / inv).clamp(0.05, 1000.0)
+    } else {
+        1000.0
+    })
+}
+
 impl FoundLayer {
     /// An empty layer (nothing observed) for `cells` × `bins`.
     ///
@@ -240,6 +271,7 @@ impl FoundLayer {
             priors: Vec::new(),
             neighbours: Vec::new(),
             local: Vec::new(),
+            local_shapes: Vec::new(),
         };
         layer.fit_priors();
         Ok(layer)
@@ -349,18 +381,50 @@ impl FoundLayer {
                 let (sa, sb) = pr.search;
                 local.push(LocalMeans {
                     wait: (wa + wn) / (wb + we),
+                    wait_var: (wa + wn) / (wb + we).powi(2),
                     search: std::array::from_fn(|d| (sa + sn[d]) / (sb + se[d])),
+                    search_var: std::array::from_fn(|d| (sa + sn[d]) / (sb + se[d]).powi(2)),
                 });
             }
         }
+        // The shapes of the local priors: how far the cells' rates lie from their
+        // neighbourhoods' (not from the map's mean, which the map-wide shape measures).
+        let mut shapes = Vec::with_capacity(self.bins);
+        for b in 0..self.bins {
+            let counts = &self.counts[b * self.cells..(b + 1) * self.cells];
+            let means = &local[b * self.cells..(b + 1) * self.cells];
+            let mut wait = Vec::new();
+            let mut search = Vec::new();
+            for (x, l) in counts.iter().zip(means) {
+                let e = (x.wait_exposure - x.wait_present).max(0.0);
+                if x.wait_exposure >= p.min_exposure && e > 0.0 && l.wait > 0.0 {
+                    wait.push((x.wait_n, e, l.wait, l.wait_var));
+                }
+                for d in 0..HEADINGS {
+                    let e = x.search_exposure[d];
+                    if e >= p.min_exposure && e > 0.0 && l.search[d] > 0.0 {
+                        search.push((x.search_n[d], e, l.search[d], l.search_var[d]));
+                    }
+                }
+            }
+            let pr = self.priors[b];
+            shapes.push((
+                fit_local_shape(&wait).unwrap_or(pr.wait.0),
+                fit_local_shape(&search).unwrap_or(pr.search.0),
+            ));
+        }
         self.local = local;
+        self.local_shapes = shapes;
     }
 
     /// The wait prior (shape, rate) of one (cell, bin).
     fn wait_prior(&self, cell: usize, bin: usize) -> (f64, f64) {
         let (a, b) = self.priors[bin].wait;
         match self.local.get(bin * self.cells + cell) {
-            Some(l) if l.wait > 0.0 => (a, a / l.wait),
+            Some(l) if l.wait > 0.0 => {
+                let a = self.local_shapes[bin].0;
+                (a, a / l.wait)
+            }
             _ => (a, b),
         }
     }
@@ -369,7 +433,10 @@ impl FoundLayer {
     fn search_prior(&self, cell: usize, bin: usize, heading: usize) -> (f64, f64) {
         let (a, b) = self.priors[bin].search;
         match self.local.get(bin * self.cells + cell) {
-            Some(l) if l.search[heading] > 0.0 => (a, a / l.search[heading]),
+            Some(l) if l.search[heading] > 0.0 => {
+                let a = self.local_shapes[bin].1;
+                (a, a / l.search[heading])
+            }
             _ => (a, b),
         }
     }
@@ -477,6 +544,7 @@ impl FoundLayer {
             priors: Vec::new(),
             neighbours: Vec::new(),
             local: Vec::new(),
+            local_shapes: Vec::new(),
         };
         layer.finish(dispersion, search_dispersion)?;
         Ok(layer)
@@ -782,6 +850,27 @@ mod tests {
         assert_eq!(heading_index(7.0 * PI / 4.0 + 0.2), 7);
         let (x, y) = heading_vector(1);
         assert!((x - y).abs() < 1e-15 && (x - 0.5f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn local_prior_shape_measures_the_spread_around_the_neighbourhood() {
+        // Too few cells: no fit.
+        assert_eq!(fit_local_shape(&[(1.0, 100.0, 0.01, 0.0); 9]), None);
+        // Counts exactly at their neighbourhoods' means (less than Poisson spread): the local
+        // mean is trusted (a = 1000).
+        let flat: Vec<_> = (0..20).map(|_| (1.0, 100.0, 0.01, 0.0)).collect();
+        assert_eq!(fit_local_shape(&flat), Some(1000.0));
+        // Rates of 0.5m and 1.5m around m (e = 1000 s, m = 0.01): squared deviations 25, minus
+        // the Poisson part 5 and 15 → 1/a = (20 + 10)/(2·100) = 0.15 (no variance of m).
+        let spread: Vec<_> = (0..20)
+            .map(|k| (if k % 2 == 0 { 5.0 } else { 15.0 }, 1000.0, 0.01, 0.0))
+            .collect();
+        let a = fit_local_shape(&spread).unwrap();
+        assert!((a - 1.0 / 0.15).abs() < 1e-9, "{a}");
+        // The neighbourhood mean's own uncertainty is not counted as spread: e²v = 10 of the 25.
+        let noisy: Vec<_> = spread.iter().map(|&(n, e, m, _)| (n, e, m, 1e-5)).collect();
+        let b = fit_local_shape(&noisy).unwrap();
+        assert!((b - 1.0 / 0.05).abs() < 1e-9, "{b}");
     }
 
     #[test]
