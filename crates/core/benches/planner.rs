@@ -178,3 +178,60 @@ fn candidates_dtmc_n6(bencher: divan::Bencher) {
 fn candidates_schedule_n6(bencher: divan::Bencher) {
     candidates(bencher, Engine::Schedule);
 }
+
+/// The demo floor with the whole-day found-person layer (learned once, when first needed).
+static FOUND: LazyLock<person_search_core::model::FoundField> = LazyLock::new(|| {
+    let demo = generate_demo(
+        &DemoParams {
+            days: 1,
+            rates: None,
+            ..DemoParams::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    let params = ModelParams {
+        bin_length: 86_400.0,
+        ..ModelParams::default()
+    };
+    let (model, _, _) = demo
+        .learn_model_with_found(
+            &params,
+            &LearnParams::default(),
+            &person_search_core::model::FoundParams::default(),
+        )
+        .unwrap();
+    model.found_field(0).expect("the found layer was learned")
+});
+
+fn opt_plan(bencher: divan::Bencher, found: bool) {
+    let w = &*WORLD;
+    let params = PlannerParams::default();
+    let make = || {
+        if found {
+            HelpContext::with_found(&w.space, &FOUND, w.help, &params).unwrap()
+        } else {
+            HelpContext::new(&w.space, &w.rates, w.help, &params).unwrap()
+        }
+    };
+    let expect = make().plan(Strategy::PsbtOpt, 7).unwrap().tree;
+    bencher.bench_local(|| {
+        let p = make().plan(Strategy::PsbtOpt, 7).unwrap();
+        assert_eq!(p.tree, expect);
+        p.candidates
+    });
+}
+
+/// The whole `psbt-opt` plan, n = 6, default objective (`time`) and budget, on the found-person
+/// layer: the seven baselines' plans, the pool of places and its paths, the search
+/// (`RAYON_NUM_THREADS=1` for one thread).
+#[divan::bench(sample_count = 10)]
+fn psbt_opt_plan(bencher: divan::Bencher) {
+    opt_plan(bencher, true);
+}
+
+/// The same on the occurrence layer.
+#[divan::bench(sample_count = 10)]
+fn psbt_opt_plan_occurrence(bencher: divan::Bencher) {
+    opt_plan(bencher, false);
+}

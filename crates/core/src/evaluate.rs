@@ -356,7 +356,13 @@ pub fn summarize(results: &[PoseResult], eval: &EvalParams) -> EvalSummary {
             let (means, exact_means) = (means(false), means(true));
             let best = |means: &[f64]| {
                 (0..eval.strategies.len())
-                    .filter(|&k| k != ps && eval.strategies[k] != Strategy::PsbtExact)
+                    .filter(|&k| {
+                        k != ps
+                            && !matches!(
+                                eval.strategies[k],
+                                Strategy::PsbtExact | Strategy::PsbtOpt
+                            )
+                    })
                     .max_by(|&a, &b| means[a].total_cmp(&means[b]))
             };
             let (Some(b), Some(be)) = (best(&means), best(&exact_means)) else {

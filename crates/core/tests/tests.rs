@@ -4,5 +4,6 @@ mod calibration;
 mod evaluate;
 mod execution;
 mod found;
+mod opt;
 mod planner;
 mod planning;

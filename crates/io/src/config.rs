@@ -32,6 +32,10 @@
 //! max_distance = 40.0       # m
 //! max_snap = 1.0            # m
 //! tsp = "auto"              # "auto" | "exact" | "ga"
+//! objective = "time"        # psbt-opt: "time" | "p-success" | "deadline"
+//! # deadline = 200.0        # s, of objective = "deadline" (default t_max)
+//! opt_budget = 1500         # psbt-opt: most trees scored (deterministic)
+//! opt_places = 6            # psbt-opt: candidate places beyond PSBT's n
 //!
 //! [planner.actions]
 //! detection_radius = 2.0    # m
@@ -230,6 +234,9 @@ mod tests {
             ("[simulation]\ndt = 0.5\n", "dt"),
             ("[simulation]\nsight = \"glass\"\n", "sight"),
             ("not toml at all [", "c.toml"),
+            ("[planner]\nobjective = \"fast\"\n", "objective"),
+            ("[planner]\ndeadline = 300\n", "deadline"),
+            ("[planner]\nopt_budget = 0\n", "opt_budget"),
         ];
         for (text, key) in cases {
             let err = parse_config("c.toml", text).unwrap_err().to_string();

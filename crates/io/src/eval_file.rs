@@ -103,7 +103,7 @@ fn paper_median(s: Strategy) -> Option<f64> {
         Strategy::Gc => Some(0.538),
         Strategy::W => Some(0.321),
         Strategy::Rnd => Some(0.193),
-        Strategy::PsbtExact => None,
+        Strategy::PsbtExact | Strategy::PsbtOpt => None,
     }
 }
 

@@ -16,6 +16,7 @@
 use person_search_core::actions::StepLaw;
 use person_search_core::actions::{ActionParams, ReturnAction, Tuple};
 use person_search_core::planner::candidates::PathStats;
+use person_search_core::planner::opt::OptStats;
 use person_search_core::planner::{Plan, Step, Timings};
 use person_search_sbt::Analysis;
 use serde::Serialize;
@@ -129,6 +130,10 @@ pub struct PlanJson {
     pub warnings: Vec<String>,
     /// Wall-clock times (ms).
     pub timings_ms: Timings,
+    /// `psbt-opt` only: the objective, deadline, budget, trees scored and the improvement
+    /// over PSBT under the objective (absent for the other strategies).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimiser: Option<OptStats>,
     /// The parameters used.
     pub parameters: Value,
     /// Provenance.
@@ -293,6 +298,7 @@ pub fn plan_json(
         candidates: plan.candidates,
         warnings: plan.warnings.clone(),
         timings_ms: plan.timings,
+        optimiser: plan.optimiser.clone(),
         parameters,
         inputs,
     }

@@ -125,6 +125,7 @@ pub fn method_name(s: Strategy) -> &'static str {
         Strategy::Rnd => "RND",
         Strategy::W => "W",
         Strategy::Nw => "NW",
+        Strategy::PsbtOpt => "PSBT-OPT",
     }
 }
 

@@ -19,6 +19,7 @@ pub fn strategy_colour(id: &str) -> &'static str {
         "rnd" => "#7e2f8e",
         "w" => "#77ac30",
         "nw" => "#c82820",
+        "psbt-opt" => "#1a1a1a",
         _ => "#555555",
     }
 }

@@ -47,6 +47,9 @@ pub struct EvaluateArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
+    /// psbt-opt's objective and deadline.
+    #[command(flatten)]
+    pub objective: crate::commands::plan::ObjectiveArgs,
     /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -163,6 +166,7 @@ fn mtts_figure(
 pub fn run(a: &EvaluateArgs) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
     crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
+    crate::commands::plan::apply_objective_flags(&mut config, &a.objective)?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
         bail!(

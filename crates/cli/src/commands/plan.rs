@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::Point;
 use person_search_core::model::PeopleModel;
+use person_search_core::planner::opt::Objective;
 use person_search_core::planner::{Plan, PlanRates, RatesChoice, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_io::atomic::{create_dir, write_atomic};
@@ -36,7 +37,7 @@ pub struct PlanArgs {
     /// Which time bin of the model to plan for (default: the bin with the most observed cells).
     #[command(flatten)]
     pub when: BinChoice,
-    /// Strategy: psbt, psbt-exact, gm, gc, rnd, w, nw.
+    /// Strategy: psbt, psbt-exact, gm, gc, rnd, w, nw, psbt-opt.
     #[arg(long, default_value = "psbt")]
     pub strategy: String,
     /// Seed of the random choices (place sampling, rnd, the genetic algorithm).
@@ -55,6 +56,9 @@ pub struct PlanArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
+    /// psbt-opt's objective and deadline.
+    #[command(flatten)]
+    pub objective: ObjectiveArgs,
     /// Output folder for tree.xml, plan.json and plan.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -80,6 +84,37 @@ pub fn apply_rates_flag(config: &mut Config, flag: Option<&str>) -> Result<()> {
     if let Some(text) = flag {
         config.planner.rates = RatesChoice::from_id(text.trim())
             .with_context(|| format!("--rates {text:?}: expected auto, found or occurrence"))?;
+    }
+    Ok(())
+}
+
+/// `--objective` and `--deadline` (what `psbt-opt` optimises).
+#[derive(Debug, Clone, Default, Args)]
+pub struct ObjectiveArgs {
+    /// What psbt-opt optimises: time (expected time until back with a helper, with
+    /// p_s,T(t_max) no lower than PSBT's), p-success (p_s,T(t_max)), deadline (p_s,T(D))
+    /// (overrides `[planner] objective`).
+    #[arg(long)]
+    pub objective: Option<String>,
+    /// The deadline D in seconds of `--objective deadline` (default t_max; overrides
+    /// `[planner] deadline`).
+    #[arg(long, allow_negative_numbers = true)]
+    pub deadline: Option<f64>,
+}
+
+/// Applies `--objective` and `--deadline` to the configuration (after `--t-max`).
+pub fn apply_objective_flags(config: &mut Config, a: &ObjectiveArgs) -> Result<()> {
+    if let Some(text) = &a.objective {
+        config.planner.objective = Objective::from_id(text.trim()).with_context(|| {
+            format!("--objective {text:?}: expected time, p-success or deadline")
+        })?;
+    }
+    if let Some(d) = a.deadline {
+        let t_max = config.planner.actions.t_max;
+        if !(d.is_finite() && d > 0.0 && d <= t_max) {
+            bail!("--deadline {d}: expected seconds in (0, t_max = {t_max}]");
+        }
+        config.planner.deadline = Some(d);
     }
     Ok(())
 }
@@ -150,6 +185,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         config.planner.actions.t_max = t;
     }
     apply_rates_flag(&mut config, a.rates.as_deref())?;
+    apply_objective_flags(&mut config, &a.objective)?;
     config.validate().map_err(|e| match a.t_max {
         Some(t) if e.contains("t_max") => anyhow::anyhow!("--t-max {t}: {e}"),
         _ => anyhow::anyhow!("invalid parameters: {e}"),

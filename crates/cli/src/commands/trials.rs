@@ -123,6 +123,9 @@ pub struct TrialsArgs {
     /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
     #[arg(long)]
     pub rates: Option<String>,
+    /// psbt-opt's objective and deadline.
+    #[command(flatten)]
+    pub objective: crate::commands::plan::ObjectiveArgs,
     /// Times t in seconds, comma-separated, at which the predicted p_s,T(t) is compared with
     /// the share of runs found and back by t (calibration files); each in (0, t_max], t_max is
     /// always added (default: the quarters of t_max, 50,100,150,200).
@@ -327,6 +330,7 @@ pub struct TrialsDone {
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let mut config = load_config(a.config.as_deref())?;
     crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
+    crate::commands::plan::apply_objective_flags(&mut config, &a.objective)?;
     if a.calibration && config.planner.rates == person_search_core::planner::RatesChoice::Found {
         bail!(
             "--calibration checks the occurrence layer's analysis (people appear at its rates and \

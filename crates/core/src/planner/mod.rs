@@ -15,6 +15,7 @@
 
 pub mod analysis;
 pub mod candidates;
+pub mod opt;
 pub mod places;
 
 use std::time::Instant;
@@ -64,11 +65,27 @@ pub enum Strategy {
     W,
     /// Never wait: PSBT's places and order, searched through.
     Nw,
+    /// Beyond the paper: places, order, waits and wait durations searched for the chosen
+    /// objective with the exact engine ([`opt`]).
+    PsbtOpt,
 }
 
 impl Strategy {
     /// All strategies, in the order the reports list them.
-    pub const ALL: [Strategy; 7] = [
+    pub const ALL: [Strategy; 8] = [
+        Strategy::Psbt,
+        Strategy::PsbtExact,
+        Strategy::Gm,
+        Strategy::Gc,
+        Strategy::Rnd,
+        Strategy::W,
+        Strategy::Nw,
+        Strategy::PsbtOpt,
+    ];
+
+    /// The strategies of the paper (and `psbt-exact`): every one but `psbt-opt`, which starts
+    /// from their trees.
+    pub const BASELINES: [Strategy; 7] = [
         Strategy::Psbt,
         Strategy::PsbtExact,
         Strategy::Gm,
@@ -78,7 +95,7 @@ impl Strategy {
         Strategy::Nw,
     ];
 
-    /// The command-line id (`psbt`, `psbt-exact`, `gm`, `gc`, `rnd`, `w`, `nw`).
+    /// The command-line id (`psbt`, `psbt-exact`, `gm`, `gc`, `rnd`, `w`, `nw`, `psbt-opt`).
     pub fn id(self) -> &'static str {
         match self {
             Strategy::Psbt => "psbt",
@@ -88,6 +105,7 @@ impl Strategy {
             Strategy::Rnd => "rnd",
             Strategy::W => "w",
             Strategy::Nw => "nw",
+            Strategy::PsbtOpt => "psbt-opt",
         }
     }
 
@@ -106,13 +124,14 @@ impl Strategy {
             Strategy::Rnd => "uniform random sampling of goals",
             Strategy::W => "wait at the help location",
             Strategy::Nw => "never wait",
+            Strategy::PsbtOpt => "PSBT optimised for the objective (places, order, waits)",
         }
     }
 
     /// Which analysis predicts this strategy's success (the paper analyses every strategy with
     /// its DTMC method; `psbt-exact` uses the exact engine).
     pub fn engine(self) -> Engine {
-        if self == Strategy::PsbtExact {
+        if matches!(self, Strategy::PsbtExact | Strategy::PsbtOpt) {
             Engine::Schedule
         } else {
             Engine::Dtmc
@@ -285,6 +304,15 @@ pub struct PlannerParams {
     pub max_snap: f64,
     /// Place-order solver (default: auto).
     pub tsp: TspMethod,
+    /// What `psbt-opt` optimises (default: `time`, subject to PSBT's p_s,T(t_max)).
+    pub objective: opt::Objective,
+    /// The deadline D of the `deadline` objective, in seconds (default: t_max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deadline: Option<f64>,
+    /// `psbt-opt`'s budget: the most trees it scores (deterministic; default 1500).
+    pub opt_budget: usize,
+    /// `psbt-opt`'s extra candidate places beyond PSBT's n (default 6).
+    pub opt_places: usize,
     /// Genetic-algorithm parameters for `tsp = ga`.
     #[serde(skip)]
     pub ga: GaParams,
@@ -300,6 +328,10 @@ impl Default for PlannerParams {
             max_distance: 40.0,
             max_snap: 1.0,
             tsp: TspMethod::Auto,
+            objective: opt::Objective::default(),
+            deadline: None,
+            opt_budget: opt::DEFAULT_BUDGET,
+            opt_places: 6,
             ga: GaParams::default(),
         }
     }
@@ -328,6 +360,28 @@ impl PlannerParams {
         }
         if self.n_lambda == 0 {
             return Err("n_lambda = 0 (expected at least 1)".into());
+        }
+        if let Some(d) = self.deadline {
+            let t_max = self.actions.t_max;
+            if !(d.is_finite() && d > 0.0 && d <= t_max) {
+                return Err(format!(
+                    "deadline = {d} (expected seconds in (0, t_max = {t_max}])"
+                ));
+            }
+        }
+        if !(1..=opt::MAX_BUDGET).contains(&self.opt_budget) {
+            return Err(format!(
+                "opt_budget = {} (expected 1 to {} trees)",
+                self.opt_budget,
+                opt::MAX_BUDGET
+            ));
+        }
+        if self.opt_places > opt::MAX_EXTRA_PLACES {
+            return Err(format!(
+                "opt_places = {} (expected at most {})",
+                self.opt_places,
+                opt::MAX_EXTRA_PLACES
+            ));
         }
         for (name, v) in [
             ("max_distance", self.max_distance),
@@ -617,6 +671,10 @@ impl<'a> HelpContext<'a> {
     /// # Errors
     /// [`PlannerError`] if a path or the tour cannot be computed.
     pub fn plan(&self, strategy: Strategy, seed: u64) -> Result<Plan, PlannerError> {
+        if strategy == Strategy::PsbtOpt {
+            let baselines = self.plan_all(&Strategy::BASELINES, seed)?;
+            return opt::plan(self, seed, &baselines);
+        }
         let prepared = self.prepare(strategy, seed)?;
         Ok(self.finish(strategy, prepared))
     }
@@ -631,6 +689,18 @@ impl<'a> HelpContext<'a> {
         let mut shared: Option<Prepared> = None;
         let mut out = Vec::with_capacity(strategies.len());
         for &s in strategies {
+            if s == Strategy::PsbtOpt {
+                // psbt-opt starts from every baseline's tree: reuse those planned already.
+                let mut baselines = Vec::with_capacity(Strategy::BASELINES.len());
+                for b in Strategy::BASELINES {
+                    match out.iter().find(|p: &&Plan| p.strategy == b) {
+                        Some(p) => baselines.push(p.clone()),
+                        None => baselines.push(self.plan(b, seed)?),
+                    }
+                }
+                out.push(opt::plan(self, seed, &baselines)?);
+                continue;
+            }
             let prepared = if matches!(s, Strategy::Psbt | Strategy::PsbtExact | Strategy::Nw) {
                 if shared.is_none() {
                     shared = Some(self.prepare(s, seed)?);
@@ -676,7 +746,11 @@ impl<'a> HelpContext<'a> {
                 let order = (1..places.len()).collect();
                 (places, order)
             }
-            Strategy::Psbt | Strategy::PsbtExact | Strategy::Nw | Strategy::Rnd => {
+            Strategy::Psbt
+            | Strategy::PsbtExact
+            | Strategy::Nw
+            | Strategy::Rnd
+            | Strategy::PsbtOpt => {
                 // Cells within r of the help location are what W_0 already watches; a place
                 // there would only duplicate it (and give a search of length ~0).
                 let pool: Vec<AdmissibleCell> = self
@@ -752,24 +826,10 @@ impl<'a> HelpContext<'a> {
                 let best = actions.best_candidate(&order, strategy.engine(), p);
                 (best.tree, best.candidates)
             }
+            Strategy::PsbtOpt => unreachable!("psbt-opt is planned by opt::plan"),
         };
         timings.analysis = t_an.elapsed().as_secs_f64() * 1e3;
-        for s in &tree.steps {
-            if let Step::Search { from, to } = *s {
-                let a = actions.search(from, to);
-                if !a.is_valid(&p.actions) {
-                    warnings.push(format!(
-                        "search {}→{}: p_s,sp(1/ν_sp) = {:.4} exceeds the paper's validity bound \
-                         exp(−l/(l_fail + l)) = {:.4} (l = {:.1} m)",
-                        actions.places[from].id,
-                        actions.places[to].id,
-                        a.tuple(&p.actions).p_success,
-                        a.validity_bound(&p.actions),
-                        a.length
-                    ));
-                }
-            }
-        }
+        validity_warnings(&actions, &tree, &mut warnings);
         timings.total += timings.setup + t0.elapsed().as_secs_f64() * 1e3;
         Plan {
             strategy,
@@ -782,6 +842,28 @@ impl<'a> HelpContext<'a> {
             actions,
             warnings,
             timings,
+            optimiser: None,
+        }
+    }
+}
+
+/// Warnings for the searches of `tree` that break the paper's validity condition.
+fn validity_warnings(actions: &ActionSet, tree: &SearchTree, warnings: &mut Vec<String>) {
+    let p = actions.params();
+    for s in &tree.steps {
+        if let Step::Search { from, to } = *s {
+            let a = actions.search(from, to);
+            if !a.is_valid(p) {
+                warnings.push(format!(
+                    "search {}→{}: p_s,sp(1/ν_sp) = {:.4} exceeds the paper's validity bound \
+                     exp(−l/(l_fail + l)) = {:.4} (l = {:.1} m)",
+                    actions.places[from].id,
+                    actions.places[to].id,
+                    a.tuple(p).p_success,
+                    a.validity_bound(p),
+                    a.length
+                ));
+            }
         }
     }
 }
@@ -853,13 +935,52 @@ pub struct ActionSet {
 impl ActionSet {
     fn new(ctx: &HelpContext<'_>, places: Vec<Place>) -> Result<Self, PlannerError> {
         let n = places.len();
+        let pairs: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .collect();
+        let paths = Self::pair_paths(ctx, &places, &pairs)?;
+        Ok(Self::assemble(ctx, places, paths))
+    }
+
+    /// This set with `extra` places appended (indices from `places.len()` on): the paths
+    /// between the existing places are kept, the new pairs are planned as [`Self::new`] does,
+    /// so every action over the existing places is the same.
+    ///
+    /// # Errors
+    /// [`PlannerError::NoPath`] if a new pair has no path.
+    pub fn extended(&self, ctx: &HelpContext<'_>, extra: Vec<Place>) -> Result<Self, PlannerError> {
+        let old = self.places.len();
+        let mut places = self.places.clone();
+        places.extend(extra);
+        let n = places.len();
+        let pairs: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .filter(|&(_, j)| j >= old)
+            .collect();
+        let mut fresh = Self::pair_paths(ctx, &places, &pairs)?.into_iter();
+        let mut paths = Vec::with_capacity(n * n.saturating_sub(1) / 2);
+        for i in 0..n {
+            for j in i + 1..n {
+                if j < old {
+                    paths.push(self.planned_path(i, j).clone());
+                } else {
+                    paths.push(fresh.next().expect("one path per new pair"));
+                }
+            }
+        }
+        Ok(Self::assemble(ctx, places, paths))
+    }
+
+    /// The paths of `pairs` (i < j) between `places`.
+    fn pair_paths(
+        ctx: &HelpContext<'_>,
+        places: &[Place],
+        pairs: &[(usize, usize)],
+    ) -> Result<Vec<PlannedPath>, PlannerError> {
         let space = ctx.space;
         let g = *space.geometry();
         // The pairs' paths, in parallel over contiguous chunks (one A* buffer each); the
         // result is in pair order whatever the number of threads.
-        let pairs: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-            .collect();
         let one = |astar: &mut AStar, i: usize, j: usize| -> Result<PlannedPath, PlannerError> {
             let path = if i == 0 {
                 // From the help location: descend the Dijkstra field (no search needed).
@@ -904,6 +1025,12 @@ impl ActionSet {
                 .flatten()
                 .collect::<Result<Vec<PlannedPath>, PlannerError>>()?
         };
+        Ok(paths)
+    }
+
+    /// The set over `places` with their `paths` (in [`Self::pair_index`] order).
+    fn assemble(ctx: &HelpContext<'_>, places: Vec<Place>, paths: Vec<PlannedPath>) -> Self {
+        let n = places.len();
         let params = ctx.params.actions;
         let waits = places
             .iter()
@@ -927,7 +1054,21 @@ impl ActionSet {
                 }
             }
         }
-        Ok(set)
+        set
+    }
+
+    /// The wait at `place` with timeout `timeout` instead of its own T′ (`psbt-opt`'s wait
+    /// durations); everything else as [`Self::waits`]`[place]`.
+    pub fn wait_with_timeout(&self, place: usize, timeout: f64) -> WaitAction {
+        WaitAction {
+            timeout,
+            ..self.waits[place].clone()
+        }
+    }
+
+    /// Replaces the wait at `place` (a `psbt-opt` plan keeps the durations it chose).
+    pub fn set_wait(&mut self, place: usize, wait: WaitAction) {
+        self.waits[place] = wait;
     }
 
     fn pair_index(&self, i: usize, j: usize) -> usize {
@@ -1122,6 +1263,8 @@ pub struct Plan {
     pub warnings: Vec<String>,
     /// Timings.
     pub timings: Timings,
+    /// What `psbt-opt`'s search did (`None` for the other strategies).
+    pub optimiser: Option<opt::OptStats>,
 }
 
 impl Plan {
