@@ -52,9 +52,9 @@ fn evaluate_writes_agreeing_files_independent_of_threads() {
     let csv0 = std::fs::read_to_string(outs[0].join("results.csv")).unwrap();
     let csv1 = std::fs::read_to_string(outs[1].join("results.csv")).unwrap();
     assert_eq!(strip_plan_ms(&csv0), strip_plan_ms(&csv1));
-    // 12 poses × 7 strategies, with a header.
+    // 12 poses × 8 strategies, with a header.
     let lines: Vec<&str> = csv0.lines().collect();
-    assert_eq!(lines.len(), 1 + 12 * 7);
+    assert_eq!(lines.len(), 1 + 12 * 8);
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(header[..5], ["pose", "x", "y", "strategy", "engine"]);
     assert!(header.contains(&"p_s_140") && header.contains(&"exact_p_s_140"));

@@ -94,6 +94,9 @@ pub struct StrategyResult {
     pub exact_mtts: Option<f64>,
     /// Exact p_s,T(t_max).
     pub exact_p_success_t_max: f64,
+    /// Exact expected time until back with a helper, a failure by t_max counted as 2·t_max
+    /// (`psbt-opt`'s `time` objective, [`crate::planner::opt`]).
+    pub exact_expected_time: f64,
     /// Number of Fallback children of the tree.
     pub steps: usize,
     /// How many of them are waits.
@@ -211,6 +214,15 @@ pub fn evaluate(
         .collect()
 }
 
+/// E[time until back with a helper] of an exact curve: ∫₀^{t_max} (1 − p_s,T(t)) dt (the curve
+/// is constant between grid times) plus (1 − p_s,T(t_max))·t_max.
+pub fn expected_time(a: &person_search_sbt::Analysis) -> f64 {
+    let ps = a.curves.p_success();
+    let grid = a.curves.grid();
+    let k = ps.len() - 1;
+    ps[..k].iter().map(|p| (1.0 - p) * grid.dt()).sum::<f64>() + (1.0 - ps[k]) * grid.t_max()
+}
+
 fn evaluate_pose(
     space: &PlanningSpace,
     rates: &PlanRates,
@@ -251,6 +263,7 @@ fn evaluate_pose(
             exact_p_success: at(&exact),
             exact_mtts: exact.mean_time_to_success(),
             exact_p_success_t_max: exact.curves.final_success(),
+            exact_expected_time: expected_time(&exact),
             steps: plan.tree.steps.len(),
             waits: plan
                 .tree

@@ -235,6 +235,7 @@ fn same_seed_same_plan_on_any_thread_count() {
         let plan = pool.install(|| ctx.plan(Strategy::PsbtOpt, 5).unwrap());
         let mut stats = plan.optimiser.clone().unwrap();
         stats.search_ms = 0.0;
+        stats.pool_ms = 0.0;
         format!(
             "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             plan.tree,

@@ -35,7 +35,7 @@
 //! objective = "time"        # psbt-opt: "time" | "p-success" | "deadline"
 //! # deadline = 200.0        # s, of objective = "deadline" (default t_max)
 //! opt_budget = 1500         # psbt-opt: most trees scored (deterministic)
-//! opt_places = 6            # psbt-opt: candidate places beyond PSBT's n
+//! opt_places = 4            # psbt-opt: candidate places beyond PSBT's n
 //!
 //! [planner.actions]
 //! detection_radius = 2.0    # m

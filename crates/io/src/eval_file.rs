@@ -36,7 +36,7 @@ pub fn results_csv(results: &[PoseResult], eval: &EvalParams) -> String {
         }
         let _ = write!(s, ",{prefix}mtts,{prefix}p_s_t_max");
     }
-    s.push_str(",steps,waits,plan_ms\n");
+    s.push_str(",exact_expected_time,steps,waits,plan_ms\n");
     for r in results {
         for sr in &r.strategies {
             let engine = sr.strategy.engine().id();
@@ -57,9 +57,10 @@ pub fn results_csv(results: &[PoseResult], eval: &EvalParams) -> String {
             }
             let _ = write!(
                 s,
-                ",{},{},{},{},{:.3}",
+                ",{},{},{},{},{},{:.3}",
                 opt(sr.exact_mtts),
                 sr.exact_p_success_t_max,
+                sr.exact_expected_time,
                 sr.steps,
                 sr.waits,
                 sr.plan_ms

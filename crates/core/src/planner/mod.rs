@@ -311,7 +311,7 @@ pub struct PlannerParams {
     pub deadline: Option<f64>,
     /// `psbt-opt`'s budget: the most trees it scores (deterministic; default 1500).
     pub opt_budget: usize,
-    /// `psbt-opt`'s extra candidate places beyond PSBT's n (default 6).
+    /// `psbt-opt`'s extra candidate places beyond PSBT's n (default 4).
     pub opt_places: usize,
     /// Genetic-algorithm parameters for `tsp = ga`.
     #[serde(skip)]
@@ -331,7 +331,7 @@ impl Default for PlannerParams {
             objective: opt::Objective::default(),
             deadline: None,
             opt_budget: opt::DEFAULT_BUDGET,
-            opt_places: 6,
+            opt_places: 4,
             ga: GaParams::default(),
         }
     }
@@ -939,7 +939,7 @@ impl ActionSet {
             .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
             .collect();
         let paths = Self::pair_paths(ctx, &places, &pairs)?;
-        Ok(Self::assemble(ctx, places, paths))
+        Ok(Self::assemble(ctx, places, paths, None))
     }
 
     /// This set with `extra` places appended (indices from `places.len()` on): the paths
@@ -968,7 +968,7 @@ impl ActionSet {
                 }
             }
         }
-        Ok(Self::assemble(ctx, places, paths))
+        Ok(Self::assemble(ctx, places, paths, Some(self)))
     }
 
     /// The paths of `pairs` (i < j) between `places`.
@@ -1028,23 +1028,39 @@ impl ActionSet {
         Ok(paths)
     }
 
-    /// The set over `places` with their `paths` (in [`Self::pair_index`] order).
-    fn assemble(ctx: &HelpContext<'_>, places: Vec<Place>, paths: Vec<PlannedPath>) -> Self {
+    /// The set over `places` with their `paths` (in [`Self::pair_index`] order); the waits and
+    /// searches among the first places of `reuse` are taken from it.
+    fn assemble(
+        ctx: &HelpContext<'_>,
+        places: Vec<Place>,
+        paths: Vec<PlannedPath>,
+        reuse: Option<&ActionSet>,
+    ) -> Self {
         let n = places.len();
+        let old = reuse.map_or(0, |r| r.places.len());
         let params = ctx.params.actions;
         let waits = places
             .iter()
             .enumerate()
-            .map(|(k, pl)| match ctx.found {
-                Some(f) => WaitAction::found(k, pl.point, f, &params, pl.distance),
-                None => WaitAction::new(k, pl.point, ctx.rates, &params, pl.distance),
+            .map(|(k, pl)| match (reuse, ctx.found) {
+                (Some(r), _) if k < old => r.waits[k].clone(),
+                (_, Some(f)) => WaitAction::found(k, pl.point, f, &params, pl.distance),
+                (_, None) => WaitAction::new(k, pl.point, ctx.rates, &params, pl.distance),
             })
             .collect();
+        let mut searches = vec![None; n * n];
+        if let Some(r) = reuse {
+            for from in 0..old {
+                for to in 0..old {
+                    searches[from * n + to] = r.searches[from * old + to].clone();
+                }
+            }
+        }
         let mut set = Self {
             places,
             paths,
             waits,
-            searches: vec![None; n * n],
+            searches,
             params,
         };
         for from in 0..n {

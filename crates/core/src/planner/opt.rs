@@ -111,6 +111,8 @@ pub struct OptStats {
     pub baseline: Option<Strategy>,
     /// Milliseconds spent in the search (pool, kernels, scoring).
     pub search_ms: f64,
+    /// Of which the pool's new places and paths.
+    pub pool_ms: f64,
 }
 
 /// The objective of one tree's exact curve.
@@ -972,6 +974,7 @@ pub fn plan(ctx: &HelpContext<'_>, seed: u64, baselines: &[Plan]) -> Result<Plan
             .fold(0.0, f64::max);
     }
     let pool = pool(ctx, seed, baselines)?;
+    let pool_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut space = Space::new(&pool, goal);
     // The baselines' trees over the pool (PSBT's places are the pool's first; GM's and GC's
     // places are mapped by position).
@@ -1076,13 +1079,17 @@ pub fn plan(ctx: &HelpContext<'_>, seed: u64, baselines: &[Plan]) -> Result<Plan
         },
         baseline: from_baseline,
         search_ms,
+        pool_ms,
     });
     // The whole plan's time: the baselines' (PSBT's places and paths counted once) and the
     // search.
+    // Each baseline's total counts the help-location setup; count it once.
+    let setup = psbt.timings.setup;
     let shared = |s: Strategy| find(s).map_or(0.0, |p| p.timings.analysis);
-    let own = |s: Strategy| find(s).map_or(0.0, |p| p.timings.total);
+    let own = |s: Strategy| find(s).map_or(0.0, |p| p.timings.total - setup);
     out.timings.analysis = search_ms;
-    out.timings.total = own(Strategy::Psbt)
+    out.timings.total = setup
+        + own(Strategy::Psbt)
         + shared(Strategy::PsbtExact)
         + shared(Strategy::Nw)
         + own(Strategy::Gm)
