@@ -1052,7 +1052,7 @@ impl ActionSet {
         if let Some(r) = reuse {
             for from in 0..old {
                 for to in 0..old {
-                    searches[from * n + to] = r.searches[from * old + to].clone();
+                    searches[from * n + to].clone_from(&r.searches[from * old + to]);
                 }
             }
         }
