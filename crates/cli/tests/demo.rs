@@ -57,7 +57,7 @@ fn quick_demo_writes_a_consistent_report() {
     // Plans: every row of demo.json has its three files, with the same numbers.
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     let rows = report["plans"].as_array().unwrap();
-    assert_eq!(rows.len(), 2 * 7);
+    assert_eq!(rows.len(), 2 * 8);
     for row in rows {
         let d = out.join(row["dir"].as_str().unwrap());
         let plan = json(&d.join("plan.json"));
@@ -106,7 +106,7 @@ fn quick_demo_writes_a_consistent_report() {
         assert_eq!(medians[k][1], st["p_success"][6]["median"]);
     }
     let csv = std::fs::read_to_string(out.join("evaluation/results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 60 * 7);
+    assert_eq!(csv.lines().count(), 1 + 60 * 8);
     for f in ["success.svg", "success_exact.svg", "mtts.svg"] {
         let svg = std::fs::read_to_string(out.join("evaluation").join(f)).unwrap();
         assert!(svg.starts_with("<svg"), "{f}");
@@ -116,14 +116,14 @@ fn quick_demo_writes_a_consistent_report() {
     let table = json(&out.join("trials/table.json"));
     let trows = report["trials"].as_array().unwrap();
     let jrows = table["rows"].as_array().unwrap();
-    assert_eq!(trows.len(), 14);
-    assert_eq!(jrows.len(), 14);
+    assert_eq!(trows.len(), 16);
+    assert_eq!(jrows.len(), 16);
     for (a, b) in trows.iter().zip(jrows) {
         assert_eq!(a["trials"], 20);
         assert_eq!(a["p_success"], b["p_success"], "{a} vs {b}");
     }
     let runs = std::fs::read_to_string(out.join("trials/runs.csv")).unwrap();
-    assert_eq!(runs.lines().count(), 1 + 20 * 7 * 2);
+    assert_eq!(runs.lines().count(), 1 + 20 * 8 * 2);
 
     // Calibration: the files are in trials/, and demo.json and the page show their numbers.
     let cal = json(&out.join("trials/calibration.json"));
@@ -138,7 +138,7 @@ fn quick_demo_writes_a_consistent_report() {
     );
     let frows = facts["rows"].as_array().unwrap();
     let cells = cal["cells"].as_array().unwrap();
-    assert_eq!((frows.len(), cells.len()), (14, 14));
+    assert_eq!((frows.len(), cells.len()), (16, 16));
     for (a, c) in frows.iter().zip(cells) {
         let last = &c["checkpoints"][3];
         assert_eq!((&a["place"], &a["strategy"]), (&c["place"], &c["strategy"]));
@@ -155,7 +155,7 @@ fn quick_demo_writes_a_consistent_report() {
     for f in ["calibration.md", "calibration.svg"] {
         assert!(out.join("trials").join(f).is_file(), "{f}");
     }
-    assert!(html.contains("Reliability: 280 runs binned by the exact p_s,T(200 s)"));
+    assert!(html.contains("Reliability: 320 runs binned by the exact p_s,T(200 s)"));
 
     // The page: every section, inline figures, nothing fetched from the network.
     for id in [
