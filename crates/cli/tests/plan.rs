@@ -450,3 +450,75 @@ fn found_layer_bad_inputs_fail_cleanly() {
     let text = std::fs::read_to_string(&learned).unwrap();
     assert!(text.contains("\"found\": {"));
 }
+
+/// psbt-opt: a plan with each objective records it in plan.json's `optimiser` (absent from
+/// the other strategies' plans); bad `--objective` / `--deadline` fail with one line naming
+/// the flag, and a bad `[planner] objective` names the key.
+#[test]
+fn psbt_opt_plans_record_their_objective_and_bad_objectives_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model) = small_world(dir.path());
+    let (m, mo) = (map.to_str().unwrap(), model.to_str().unwrap());
+    for (objective, deadline) in [
+        ("time", None),
+        ("p-success", None),
+        ("deadline", Some("60")),
+    ] {
+        let out = dir.path().join(format!("opt_{objective}"));
+        let o = out.to_str().unwrap();
+        let mut extra = vec![
+            "--at",
+            "3,5",
+            "--strategy",
+            "psbt-opt",
+            "--objective",
+            objective,
+        ];
+        if let Some(d) = deadline {
+            extra.extend(["--deadline", d]);
+        }
+        let r = run(&plan_args(m, mo, o, &extra));
+        assert_eq!(r.code, Some(0), "{objective}: {}", r.stderr);
+        let plan: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        assert_eq!(plan["strategy"], "psbt-opt");
+        let opt = &plan["optimiser"];
+        assert_eq!(opt["objective"], objective);
+        assert_eq!(
+            opt["deadline"],
+            deadline.map_or(200.0, |d| d.parse().unwrap())
+        );
+        assert_eq!(opt["budget"], 1500);
+        assert!(opt["trees_scored"].as_u64().unwrap() >= 1);
+        assert!(opt["improvement"].as_f64().unwrap() >= -1e-9, "{opt}");
+    }
+    let out = dir.path().join("psbt");
+    let r = run(&plan_args(m, mo, out.to_str().unwrap(), &["--at", "3,5"]));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert!(plan.get("optimiser").is_none());
+    let out = dir.path().join("bad");
+    let o = out.to_str().unwrap();
+    let r = run(&plan_args(
+        m,
+        mo,
+        o,
+        &["--at", "3,5", "--objective", "fast"],
+    ));
+    assert_clean_failure(&r, &["--objective", "fast", "time, p-success or deadline"]);
+    let r = run(&plan_args(m, mo, o, &["--at", "3,5", "--deadline", "300"]));
+    assert_clean_failure(&r, &["--deadline", "300"]);
+    let r = run(&plan_args(m, mo, o, &["--at", "3,5", "--deadline", "-1"]));
+    assert_clean_failure(&r, &["--deadline", "-1"]);
+    let config = dir.path().join("c.toml");
+    std::fs::write(&config, "[planner]\nobjective = \"fast\"\n").unwrap();
+    let r = run(&plan_args(
+        m,
+        mo,
+        o,
+        &["--at", "3,5", "--config", config.to_str().unwrap()],
+    ));
+    assert_clean_failure(&r, &["objective"]);
+    assert!(!out.exists());
+}

@@ -190,10 +190,7 @@ fn never_worse(case: u64, objective: Objective, budget: usize) {
     assert!(stats.trees_scored <= budget + 7);
     let mut goal = Goal::new(objective, p.deadline, &p.actions);
     if objective == Objective::Time {
-        goal.p_min = plans[..2]
-            .iter()
-            .map(|pl| value_of(&goal, pl).p_success)
-            .fold(0.0, f64::max);
+        goal.p_min = value_of(&goal, &plans[0]).p_success;
     }
     let mine = value_of(&goal, opt_plan);
     assert!(goal.feasible(&mine), "case {case}: {mine:?}");

@@ -17,7 +17,8 @@
 //!   P(t_max) (the paper's); `deadline` P(D); `time` the expected time until back with a
 //!   helper, E = ∫₀^{t_max} (1 − P(t)) dt + (1 − P(t_max))·t_max (a failure by t_max counts as
 //!   2·t_max: the horizon plus a penalty of one more horizon), minimised subject to
-//!   P(t_max) ≥ PSBT's (the better of `psbt` and `psbt-exact`, exact engine).
+//!   P(t_max) ≥ PSBT's (the `psbt` tree's, exact engine), so PSBT's tree is always a
+//!   feasible start and psbt-opt is never slower than it.
 //! - **Search.** Exact enumeration with bounds when the trees number at most the budget;
 //!   otherwise first-improvement local search from the best baseline tree (insert, remove,
 //!   replace and swap places, relocate and reverse segments, toggle and resize waits) with
@@ -967,11 +968,7 @@ pub fn plan(ctx: &HelpContext<'_>, seed: u64, baselines: &[Plan]) -> Result<Plan
     let mut goal = Goal::new(params.objective, params.deadline, &params.actions);
     let eval_of = |g: &Goal, p: &Plan| g.eval_specs(&p.child_specs());
     if goal.objective == Objective::Time {
-        goal.p_min = [Strategy::Psbt, Strategy::PsbtExact]
-            .into_iter()
-            .filter_map(find)
-            .map(|p| eval_of(&goal, p).p_success)
-            .fold(0.0, f64::max);
+        goal.p_min = eval_of(&goal, psbt).p_success;
     }
     let pool = pool(ctx, seed, baselines)?;
     let pool_ms = t0.elapsed().as_secs_f64() * 1e3;
