@@ -2,7 +2,7 @@
 
 #![expect(
     clippy::unreadable_literal,
-    reason = "reference values are copied digit for digit from SBT-MATH.md"
+    reason = "reference values are copied digit for digit from docs/sbt-math.md"
 )]
 
 use std::path::PathBuf;
@@ -55,7 +55,7 @@ fn analyze_json_on_the_worked_example() {
     let t = v["curve"]["t"].as_array().unwrap();
     assert_eq!(t.len(), 201);
     assert!(close(&t[200], 200.0, 0.0));
-    // SBT-MATH §2.9, mode F, t = 5 and 10.
+    // docs/sbt-math.md §5.2, mode F, t = 5 and 10.
     assert!(close(&v["curve"]["p_success"][5], 0.037423, 1e-6));
     assert!(close(&v["curve"]["p_failure"][5], 0.114663, 1e-6));
     assert!(close(&v["curve"]["p_success"][10], 0.111485, 1e-6));

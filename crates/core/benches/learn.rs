@@ -1,6 +1,6 @@
 //! Learning the people model from a day of robot logs: 864 000 poses (10 Hz for 24 h) and one
-//! million track points, on a 50 m × 25 m floor with 1 m cells (SPEC §12: "`learn` handles a
-//! million track points in seconds").
+//! million track points, on a 50 m × 25 m floor with 1 m cells (docs/design.md §12: `learn`
+//! should handle a million track points in seconds).
 //!
 //! `cargo bench -p person-search-core --bench learn`. Fixed seed; every run checks the number of
 //! counted events and the observed cell-seconds (for the found-person layer: its statistics)

@@ -1,9 +1,9 @@
-//! The atomic actions of the person search (paper §IV-A, SPEC §4, SBT-MATH §5.2–5.4): wait at a
+//! The atomic actions of the person search (paper §IV-A, eqs. 7–16; docs/sbt-math.md §9): wait at a
 //! place, search along a path, return to the help location.
 //!
 //! Each action carries two descriptions:
 //! - its **SBT tuple** (p_s, p_f, μ, ν), exactly as the paper defines it (faithful, including
-//!   the paper's approximations, which SBT-MATH §5 flags);
+//!   the paper's approximations, which docs/sbt-math.md §11 lists);
 //! - its **true time law** under the people model, as per-step success and failure
 //!   probabilities on the time grid t_k = kΔt ([`StepLaw`]), which the exact `schedule` engine
 //!   and Monte Carlo use.
@@ -15,7 +15,7 @@
 //!   l/v̄ without having found anyone;
 //! - a return takes d/v̄, failing by navigation with hazard v̄/l_fail on the way;
 //! - an event inside (t_{k−1}, t_k] is reported at step k (the grid engines snap the *next*
-//!   action's start to t_k; SBT-MATH §4.4).
+//!   action's start to t_k; docs/sbt-math.md §7).
 
 use serde::{Deserialize, Serialize};
 
@@ -206,7 +206,7 @@ impl StepLaw {
     }
 }
 
-/// Wait W_i at place i (SPEC §4).
+/// Wait W_i at place i (paper eqs. 7–10, docs/sbt-math.md §9.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WaitAction {
     /// Place index (0 = the help location).
@@ -416,7 +416,7 @@ impl WaitAction {
 /// at v̄ = 0.5 m/s): the busy times of places farther apart are taken as independent.
 pub const TIME_FACTOR_SPAN: f64 = 20.0;
 
-/// Search S_{i→j} along a planned path (SPEC §4).
+/// Search S_{i→j} along a planned path (paper eqs. 11–16, docs/sbt-math.md §9.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SearchAction {
     /// Start place index.
@@ -563,7 +563,7 @@ impl SearchAction {
         params.speed / self.length + params.nav_hazard()
     }
 
-    /// p_s,sp(τ) = 1 − exp(−∫₀^τ μ_sp), with μ_sp = μ_k on [t_k, t_{k+1}) (SBT-MATH §5.3).
+    /// p_s,sp(τ) = 1 − exp(−∫₀^τ μ_sp), with μ_sp = μ_k on [t_k, t_{k+1}) (paper eq. 13, sign fixed; docs/sbt-math.md §9.2).
     pub fn p_found_by(&self, tau: f64, params: &ActionParams) -> f64 {
         let dt = params.dt;
         let mut integral = 0.0;
@@ -610,7 +610,7 @@ impl SearchAction {
         }
     }
 
-    /// The paper's validity bound exp(−l/(l_fail + l)) on p_s,sp(1/ν_sp) (SBT-MATH §5.3; it is
+    /// The paper's validity bound exp(−l/(l_fail + l)) on p_s,sp(1/ν_sp) (paper eq. 16, docs/sbt-math.md §9.2; it is
     /// p_s + p_f ≤ 1 just before 1/ν_sp).
     pub fn validity_bound(&self, params: &ActionParams) -> f64 {
         (-self.length / (params.l_fail + self.length)).exp()
@@ -649,7 +649,7 @@ impl SearchAction {
     }
 }
 
-/// Return R to the help location over `distance` metres (the paper's "Move to P0", SPEC §4).
+/// Return R to the help location over `distance` metres (the paper's "Move to P0", docs/sbt-math.md §9.3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ReturnAction {
     /// Path distance in metres.
@@ -746,7 +746,7 @@ pub fn point_at(points: &[Point], s: f64) -> Point {
 mod tests {
     use super::*;
 
-    /// A rate field that is constant along any path (for the SBT-MATH examples).
+    /// A rate field that is constant along any path (for the worked examples of docs/sbt-math.md §9).
     struct Const(f64);
     impl DiscRate for Const {
         fn disc_rate(&self, _p: Point, _r: f64) -> f64 {
@@ -760,7 +760,7 @@ mod tests {
 
     #[test]
     fn wait_example_of_sbt_math() {
-        // μ_w = 0.02 s⁻¹ gives T′ = 115.129 s and ν_w = 8.6859e-3 (SBT-MATH §5.2).
+        // μ_w = 0.02 s⁻¹ gives T′ = 115.129 s and ν_w = 8.6859e-3 (docs/sbt-math.md §9.1).
         let p = ActionParams::default();
         let w = WaitAction::new(0, Point::default(), &Const(0.02), &p, 0.0);
         assert!((w.timeout - 115.129_254_649_702_28).abs() < 1e-9);
@@ -790,7 +790,7 @@ mod tests {
     #[test]
     fn search_example_of_sbt_math() {
         // l = 20 m, v̄ = 0.5, l_fail = 100, μ_k ≡ 0.01: 1/ν_sp = 33.33 s, p_s = 0.28347,
-        // bound 0.84648, μ_tot⁻¹ = 230.26 s (SBT-MATH §5.3).
+        // bound 0.84648, μ_tot⁻¹ = 230.26 s (docs/sbt-math.md §9.2).
         let p = ActionParams::default();
         let s = SearchAction::new(0, 1, &straight(20.0), &Const(0.01), &p, &|_| 0.0);
         assert_eq!(s.points.len(), 41);

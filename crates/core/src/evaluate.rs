@@ -1,4 +1,4 @@
-//! Model-based evaluation of the strategies (paper §V-A, Fig. 5 and 6; SPEC §10 `evaluate`).
+//! Model-based evaluation of the strategies (paper §V-A, Fig. 5 and 6; docs/evaluation.md §1).
 //!
 //! Start poses are drawn uniformly from the passable cells of the map's largest connected
 //! region. From every pose every strategy plans; its tree is analysed by the strategy's engine

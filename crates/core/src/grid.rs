@@ -1,6 +1,6 @@
 //! Occupancy grids and the geometry that ties grid cells to the world (map) frame.
 //!
-//! Conventions (ROS `nav_msgs/OccupancyGrid`, SPEC §2):
+//! Conventions (ROS `nav_msgs/OccupancyGrid`, docs/design.md §2):
 //! - cell `(i, j)` is column `i` (along +x of the grid frame) and row `j` (along +y); row 0 is the
 //!   bottom row of the map, i.e. the *last* row of the image file;
 //! - the flat index of `(i, j)` is `j * width + i`;

@@ -1,4 +1,4 @@
-//! A tick-based executor of behavior trees with BehaviorTree.CPP v4 semantics (SPEC §9).
+//! A tick-based executor of behavior trees with BehaviorTree.CPP v4 semantics (docs/design.md §9).
 //!
 //! - `Sequence` ticks its children left to right within one tick; a child returning RUNNING
 //!   makes the Sequence return RUNNING, and the next tick resumes at that child (earlier

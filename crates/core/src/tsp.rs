@@ -1,4 +1,4 @@
-//! The open travelling-salesman problem of the planner (paper §IV-B, SPEC §7): visit every place
+//! The open travelling-salesman problem of the planner (paper §IV-B, docs/design.md §7): visit every place
 //! once, starting at node 0 (the help location), not returning.
 //!
 //! Two solvers: an exact dynamic program ([`held_karp`], O(2ⁿ·n²), for n ≤ [`MAX_EXACT`]) and

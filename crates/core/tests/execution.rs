@@ -627,7 +627,7 @@ fn calibration_mode_matches_the_schedule_engine() {
     //   probability e^{−d/l_fail} and takes d/v̄ (d = the place's path distance to P0), as
     //   the analysis' return after that wait.
     // The engine's return after a *search* uses the expected return distance over where the
-    // person is found (SPEC §4), not the distance from where they were found, so the success
+    // person is found (docs/sbt-math.md §9.3), not the distance from where they were found, so the success
     // curve of a tree with searches is an approximation by design and is not compared.
     let grid = floor();
     let space = PlanningSpace::new(&grid, 0.3).unwrap();

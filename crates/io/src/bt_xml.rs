@@ -1,4 +1,4 @@
-//! BehaviorTree.CPP v4 XML (FORMATS §2.1, SPEC §10): the exported person-search tree, with a
+//! BehaviorTree.CPP v4 XML (docs/formats.md §8): the exported person-search tree, with a
 //! complete `<TreeNodesModel>` so that Groot2 opens it and BehaviorTree.CPP loads it.
 //!
 //! The document has the form
@@ -84,7 +84,7 @@ pub struct NodeModel {
     pub ports: &'static [PortModel],
 }
 
-/// The three custom nodes of a person-search tree (SPEC §10).
+/// The three custom nodes of a person-search tree (docs/formats.md §8).
 pub const NODE_MODELS: &[NodeModel] = &[
     NodeModel {
         id: "WaitForPerson",
@@ -159,7 +159,7 @@ pub fn step_name(plan: &Plan, step: Step) -> String {
 /// Name of the return leaf.
 pub const RETURN_NAME: &str = "R_P0";
 
-/// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)` (SPEC §5, §10;
+/// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)` (docs/design.md §6, docs/formats.md §8;
 /// the return is the plain single leaf: the robot drives back from wherever it found the
 /// person). Waits face yaw 0; a search's goal faces along the path's last segment.
 pub fn from_plan(plan: &Plan) -> XmlNode {

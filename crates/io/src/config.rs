@@ -1,4 +1,4 @@
-//! The configuration file: every parameter of person-search in one TOML file (SPEC §1), all
+//! The configuration file: every parameter of person-search in one TOML file (docs/formats.md §5), all
 //! keys optional, defaults the paper's. `person-search config` prints the defaults as a
 //! documented file to start from.
 //!

@@ -1,4 +1,4 @@
-//! The files of `person-search evaluate` (SPEC §10): `results.csv` (one row per start pose and
+//! The files of `person-search evaluate` (docs/formats.md §10): `results.csv` (one row per start pose and
 //! strategy), `summary.json` and `summary.md`.
 //!
 //! `results.csv` columns: `pose, x, y, strategy, engine`, then `p_s_<t>` for every report time

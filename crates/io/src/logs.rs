@@ -1,4 +1,4 @@
-//! Robot logs as CSV (SPEC §3): poses `t,x,y[,yaw]` and people tracks `t,track_id,x,y`.
+//! Robot logs as CSV (docs/formats.md §2): poses `t,x,y[,yaw]` and people tracks `t,track_id,x,y`.
 //!
 //! Format, exactly as read and written here:
 //! - comma-separated, UTF-8, one header line naming the columns; columns are found by name

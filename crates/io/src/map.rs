@@ -1,5 +1,5 @@
 //! ROS `map_server` maps: a YAML file naming an image, read exactly as `nav2_map_server` does
-//! (SPEC §2, FORMATS §3.1).
+//! (docs/formats.md §1).
 //!
 //! - `image` (path relative to the YAML file, or absolute), `resolution` (m/pixel), `origin`
 //!   `[x, y, yaw]` (pose of the lower-left pixel), `negate` (0/1 or a boolean),

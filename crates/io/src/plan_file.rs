@@ -1,10 +1,10 @@
-//! `plan.json` (`"schema": "person-search/plan/1"`, SPEC §10): everything a plan was made of
+//! `plan.json` (`"schema": "person-search/plan/1"`, docs/formats.md §7): everything a plan was made of
 //! and what the engines predict for it.
 //!
-//! The `tree` member is the tree JSON of SPEC §10 (`sequence` / `fallback` / `action`), each
+//! The `tree` member is the tree JSON of docs/formats.md §6 (`sequence` / `fallback` / `action`), each
 //! leaf with its SBT tuple (`p_success`, `mu`, `nu`) and its parameters (`kind`, places,
 //! timeout, path length, …). The return leaf after the Fallback carries `routes`: one entry per
-//! Fallback child with the return distance and tuple that follow that child's success (SPEC §4);
+//! Fallback child with the return distance and tuple that follow that child's success (docs/sbt-math.md §10);
 //! its own tuple is that of the success-weighted mean return distance, so that a reader that
 //! ignores `routes` still sees a sensible plain tree. `person-search analyze` honours `routes`.
 //!
@@ -114,7 +114,7 @@ pub struct PlanJson {
     pub places: Vec<PlaceJson>,
     /// Visiting order of the places considered (their ids).
     pub order: Vec<String>,
-    /// The tree (SPEC §10 form with parameters).
+    /// The tree (docs/formats.md §6 form with parameters).
     pub tree: Value,
     /// The true laws on the time grid of the tree's Fallback children and of their routed
     /// returns (see [`true_laws_json`]).

@@ -1,4 +1,4 @@
-//! The files of `person-search trials` (SPEC §10): `runs.csv` (one row per run), `table.json`
+//! The files of `person-search trials` (docs/formats.md §11): `runs.csv` (one row per run), `table.json`
 //! and `table.md` (the paper's Table I), `calibration.json` and `calibration.md` (the
 //! predictions against the realised outcomes).
 //!

@@ -1,4 +1,4 @@
-//! Files of the demo world (SPEC §11): what `person-search world demo --out DIR` writes.
+//! Files of the demo world (docs/formats.md §9): what `person-search world demo --out DIR` writes.
 //!
 //! | file | content |
 //! |---|---|

@@ -13,7 +13,7 @@ use crate::schedule::schedule;
 use crate::tree::Flat;
 use crate::tuple::Tuple;
 
-/// An analysis engine (SPEC §6).
+/// An analysis engine (docs/sbt-math.md §5–§8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Engine {
     /// `dtmc`: the papers' flattened chain, mode F.

@@ -1,5 +1,5 @@
 //! Continuous-time Markov chains of a tree: the flattened chains of modes F and X built from a
-//! [`Flat`] graph (SBT-MATH §4.1–4.2), and the marking chain of one control node (§2.2–2.5).
+//! [`Flat`] graph (docs/sbt-math.md §5), and the marking chain of one control node (§3).
 
 use crate::error::Result;
 use crate::expm::Generator;
@@ -7,7 +7,7 @@ use crate::law::LeafLaw;
 use crate::tree::{Flat, NodeKind, Port};
 use crate::tuple::Tuple;
 
-/// How a leaf becomes states of the chain (SBT-MATH §4.1).
+/// How a leaf becomes states of the chain (docs/sbt-math.md §5.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Mode {
     /// Mode F, the papers' chain: one state per action leaf, left at rate λ = 1/SJ to the
@@ -54,7 +54,7 @@ fn add_scaled(out: &mut Dist, d: &Dist, w: f64) {
 /// States: the transient states in depth-first leaf order, then the absorbing root states
 /// Success and Failure (the last two). Instantaneous leaves (conditions) and instantaneous
 /// phases are vanishing states and are eliminated: their entry probability is passed on at once
-/// to their successor ports (SBT-MATH §4.2, §4.3). The generator is upper-triangular.
+/// to their successor ports (docs/sbt-math.md §5.1, §5.2). The generator is upper-triangular.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     generator: Generator,
@@ -223,7 +223,7 @@ impl Chain {
 }
 
 /// The marking chain of one Sequence or Fallback node whose children have the given tuples
-/// (SBT-MATH §2.2–2.5), 2N+1 states in the order of §2.9:
+/// (docs/sbt-math.md §3), 2N+1 states in the order of its worked example:
 ///
 /// - Sequence: r_1..r_N (child k running), f_1..f_N (child k failed), s;
 /// - Fallback: r_1..r_N, f, s_1..s_N (child k succeeded).

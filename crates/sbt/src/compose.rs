@@ -1,16 +1,16 @@
-//! Composing tuples (p_s, p_f, μ, ν) (SBT-MATH §3, §5.6).
+//! Composing tuples (p_s, p_f, μ, ν) (docs/sbt-math.md §4).
 //!
 //! Four ways that agree wherever they all apply (tested on random trees):
 //!
-//! - [`closed_form`]: the N-ary closed forms of §3.2 for one Sequence or Fallback node;
-//! - [`lemma_9_2`]: the book's Lemma 9.2 as printed (§3.1), on the node's marking chain, in the
+//! - [`closed_form`]: the N-ary closed forms of §4.1 for one Sequence or Fallback node;
+//! - [`lemma_9_2`]: the book's Lemma 9.2 as printed (§4.2), on the node's marking chain, in the
 //!   log domain: path times are carried as ln h, never as e^t;
-//! - [`edge_reward`]: the edge-reward form of §3.3 on any forward-only graph, including the
+//! - [`edge_reward`]: the edge-reward form of §4.3 on any forward-only graph, including the
 //!   routed [`Flat`] graphs a plain tree cannot express;
-//! - [`compose`]: the recursion of Prop. 9.1 (§3.4), bottom-up over a [`Tree`] with either of the
+//! - [`compose`]: the recursion of Prop. 9.1 (§4.4), bottom-up over a [`Tree`] with either of the
 //!   first two at each control node.
 //!
-//! [`mu_t`] is the 2021 paper's μ_T (§5.6) with tuples that may vary with time.
+//! [`mu_t`] is the 2021 paper's μ_T (§4.5, paper eq. 3) with tuples that may vary with time.
 
 use serde::Serialize;
 
@@ -20,7 +20,7 @@ use crate::law::LeafLaw;
 use crate::tree::{Flat, NodeKind, Port, Tree, path_string};
 use crate::tuple::Tuple;
 
-/// The closed forms of SBT-MATH §3.2 for a control node over children with the given tuples.
+/// The closed forms of docs/sbt-math.md §4.1 for a control node over children with the given tuples.
 ///
 /// Sequence: p_s = Π p_{s,j}, MTTS = Σ t_{s,j}, MTTF = Σ_k P_k p_{f,k}(S_k + t_{f,k}) / p_f with
 /// P_k = Π_{j<k} p_{s,j} and S_k = Σ_{j<k} t_{s,j}; Fallback symmetrically. Children after one
@@ -106,7 +106,7 @@ fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The matrices of Lemma 9.2 for one control node (SBT-MATH §3.1), in the [to, from] layout:
+/// The matrices of Lemma 9.2 for one control node (docs/sbt-math.md §4.2), in the [to, from] layout:
 /// rows are absorbing states, columns are the transient states r_1..r_N (column 0 is the
 /// initial state).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -125,7 +125,7 @@ pub struct Lemma92 {
     pub tuple: Tuple,
 }
 
-/// Lemma 9.2 as printed, for a control node over children with these tuples (SBT-MATH §3.1).
+/// Lemma 9.2 as printed, for a control node over children with these tuples (docs/sbt-math.md §4.2).
 ///
 /// Canonical ordering (9.43): transient r_1..r_N, then the failure states, then the success
 /// states; Pᵀ = [[T, 0, 0], [R_F, I, 0], [R_S, 0, I]]. U = Σ Tⁱ = (I − T)^{−1} by forward
@@ -243,7 +243,7 @@ pub fn lemma_9_2(kind: NodeKind, children: &[Tuple]) -> Lemma92 {
     }
 }
 
-/// The edge-reward form of SBT-MATH §3.3 on a forward-only graph with the given leaf tuples:
+/// The edge-reward form of docs/sbt-math.md §4.3 on a forward-only graph with the given leaf tuples:
 /// x_j = Pr(visit j) (forward pass), B_A(k) = Pr(absorb in A | at k) (backward pass),
 /// E[T·1_A] = Σ_{edges j→k} x_j P_jk t_jk B_A(k) and MTT_A = E[T·1_A] / B_A(entry).
 ///
@@ -334,7 +334,7 @@ pub fn flat_true_tuple<L: LeafLaw>(flat: &Flat<L>) -> Tuple {
 /// Which per-node composition [`compose`] applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Composition {
-    /// The closed forms of §3.2 ([`closed_form`]).
+    /// The closed forms of §4.1 ([`closed_form`]).
     #[default]
     ClosedForm,
     /// Lemma 9.2 in the log domain ([`lemma_9_2`]).
@@ -354,7 +354,7 @@ pub struct NodeStats {
     pub tuple: Tuple,
 }
 
-/// The recursion of Prop. 9.1 (SBT-MATH §3.4): every control node's tuple from its children's,
+/// The recursion of Prop. 9.1 (docs/sbt-math.md §4.4): every control node's tuple from its children's,
 /// bottom-up, with leaves' [`LeafLaw::tuple`]. Returns the root's tuple and the control nodes in
 /// pre-order (root first).
 ///
@@ -402,7 +402,7 @@ pub fn compose<L: LeafLaw>(tree: &Tree<L>, method: Composition) -> Result<(Tuple
     Ok((root, out))
 }
 
-/// How [`mu_t`] averages over the time steps κ (SBT-MATH §5.6, ambiguity #11).
+/// How [`mu_t`] averages over the time steps κ (docs/sbt-math.md §4.5, paper eq. 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
 pub enum Averaging {
     /// μ_T = [mean_κ MTTS(κ)]^{−1} (the recommended reading of `avg(·)^{−1}`).
@@ -412,7 +412,7 @@ pub enum Averaging {
     MeanOfInverse,
 }
 
-/// The 2021 paper's μ_T (SBT-MATH §5.6): MTTS(κ) is the root's mean time to success with every
+/// The 2021 paper's μ_T (paper eq. 3, docs/sbt-math.md §4.5): MTTS(κ) is the root's mean time to success with every
 /// leaf tuple frozen at t_κ = κΔt (`tuple_at(t_κ, leaf index, leaf)`), κ = 0..K, skipping κ where
 /// the root cannot succeed; the values are averaged as `averaging` says. With time-invariant
 /// tuples this is exactly 1/MTTS. Returns `None` when the root can succeed at no κ, and `+∞`

@@ -1,5 +1,5 @@
 //! The analysis time grid and the probability curves the engines return, with their
-//! post-checks (SBT-MATH §6).
+//! post-checks (docs/sbt-math.md §6).
 
 use serde::Serialize;
 

@@ -1,5 +1,5 @@
 //! The DTMC engines (modes F and X): π(t_k) of the flattened chain, with E = exp(GᵀΔt) computed
-//! once by uniformization and then stepped, π_{k+1} = E π_k (SBT-MATH §6). Exact at the grid
+//! once by uniformization and then stepped, π_{k+1} = E π_k (docs/sbt-math.md §6). Exact at the grid
 //! points; E is column-stochastic, so errors do not grow.
 
 use crate::chain::{Chain, Mode};

@@ -1,5 +1,5 @@
 //! Sparse upper-triangular CTMC generators and their exponentials by uniformization
-//! (SBT-MATH §6, option B).
+//! (docs/sbt-math.md §6).
 //!
 //! For a generator G (row convention: `G[i][j] ≥ 0` is the rate i → j, rows sum to 0) with
 //! Λ ≥ max_i |G_ii| and P = I + G/Λ (row-stochastic),

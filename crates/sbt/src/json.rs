@@ -1,4 +1,4 @@
-//! The tree JSON of SPEC §10, read and written.
+//! The tree JSON of docs/formats.md §6, read and written.
 //!
 //! ```json
 //! {"type": "sequence", "children": [

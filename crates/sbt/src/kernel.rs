@@ -1,4 +1,4 @@
-//! Leaf kernels on a time grid, and the truncated convolutions of Engine B (SBT-MATH §4.4).
+//! Leaf kernels on a time grid, and the truncated convolutions of Engine B (docs/sbt-math.md §7).
 //!
 //! A leaf kernel holds, for a leaf started at local time 0, the probabilities
 //! `s[d] = Pr(returns Success in (t_{d−1}, t_d])` and `f[d]` likewise, on the grid

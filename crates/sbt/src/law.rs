@@ -1,4 +1,4 @@
-//! Leaf laws (SBT-MATH §1): what a leaf does when ticked, as an SBT tuple (for the DTMC engines
+//! Leaf laws (docs/sbt-math.md §2): what a leaf does when ticked, as an SBT tuple (for the DTMC engines
 //! and the compositions), as a kernel on a time grid (for the schedule engine) and as a sampler
 //! (for Monte Carlo).
 //!
@@ -13,7 +13,7 @@
 //!
 //! The hybrid tuples are the papers' (faithful) ones: their μ (resp. ν) is a hazard, not
 //! 1/E[duration | outcome]. [`LeafLaw::true_tuple`] gives the conditional means of the actual law
-//! (SBT-MATH §5.7 #17).
+//! (docs/sbt-math.md §2, §11).
 
 use rand::{Rng, RngExt};
 
@@ -310,8 +310,8 @@ fn hazard_until(rate: f64, tau: f64, dt: f64, horizon: usize) -> Result<(Pmf, Pm
 }
 
 /// The hybrid action with a deterministic failure time (Def. 9.9 b), in the consistent form of
-/// SBT-MATH §1.3: success at hazard μ until τ_f = 1/ν, failure exactly at τ_f otherwise, so
-/// p_s = 1 − e^{−μτ_f} and p_f = e^{−μτ_f}. This is the 2021 wait action (SBT-MATH §5.2).
+/// docs/sbt-math.md §2: success at hazard μ until τ_f = 1/ν, failure exactly at τ_f otherwise, so
+/// p_s = 1 − e^{−μτ_f} and p_f = e^{−μτ_f}. This is the 2021 wait action (docs/sbt-math.md §9.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridFailure {
     mu: f64,
@@ -394,7 +394,7 @@ impl LeafLaw for HybridFailure {
 
 /// The hybrid action with a deterministic success time (Def. 9.9 a), in the consistent form:
 /// failure at hazard ν until τ_s = 1/μ, success exactly at τ_s otherwise, so p_s = e^{−ντ_s}.
-/// This is the "move to P0" return of SBT-MATH §5.4.
+/// This is the "move to P0" return of docs/sbt-math.md §9.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridSuccess {
     mu: f64,

@@ -1,14 +1,14 @@
 //! # person-search-sbt
 //!
 //! Stochastic behavior trees (SBT, Colledanchise & Ögren, ch. 9; Stuede et al., ICRA 2021):
-//! the tree model, leaf laws and the analysis engines, after `SBT-MATH.md`.
+//! the tree model, leaf laws and the analysis engines, after `docs/sbt-math.md`.
 //!
 //! The pipeline is **[`Tree`] → [`Flat`] → engine → [`Curves`]**:
 //!
 //! 1. A [`Tree<L>`](Tree) of [`Tree::Sequence`], [`Tree::Fallback`] and [`Tree::Leaf`] nodes, generic
 //!    over its leaf; leaves implement [`LeafLaw`] ([`Law`] holds the built-in laws:
 //!    [`Exponential`], [`Deterministic`], [`HybridFailure`], [`HybridSuccess`], [`Condition`],
-//!    [`GridLaw`]). [`json`] reads and writes the tree JSON of SPEC §10.
+//!    [`GridLaw`]). [`json`] reads and writes the tree JSON of docs/formats.md §6.
 //! 2. [`Tree::flatten`] compiles it to a [`Flat`] successor graph: leaves in depth-first order,
 //!    each with its success and failure ports. A `Flat` can also be built directly
 //!    ([`Flat::new`], [`Flat::fallback_with_returns`]) for routings a tree cannot express.
@@ -32,7 +32,7 @@
 //!     Composition, Engine, Exponential, Law, TimeGrid, Tree, analyze, compose,
 //! };
 //!
-//! // Sequence(A1, A2) of SBT-MATH §2.9.
+//! // Sequence(A1, A2), the worked example of docs/sbt-math.md §3.
 //! let a1 = Law::from(Exponential::new(0.8, Some(0.1), Some(0.5))?);
 //! let a2 = Law::from(Exponential::new(0.6, Some(0.05), Some(0.2))?);
 //! let tree = Tree::Sequence(vec![Tree::Leaf(a1), Tree::Leaf(a2)]);

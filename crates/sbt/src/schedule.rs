@@ -1,4 +1,4 @@
-//! Engine B, the exact age-grid engine (SBT-MATH §4.4): start-time pmfs of the leaves, pushed
+//! Engine B, the exact age-grid engine (docs/sbt-math.md §7): start-time pmfs of the leaves, pushed
 //! through the leaf kernels in depth-first order.
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! Behavior trees as plain data, and their flattened successor graph (SBT-MATH §4.2).
+//! Behavior trees as plain data, and their flattened successor graph (docs/sbt-math.md §5.1).
 
 use serde::Serialize;
 
@@ -203,7 +203,7 @@ impl<L> Tree<L> {
         Ok((out, entry))
     }
 
-    /// Compiles the tree into its flattened successor graph (SBT-MATH §4.2), cloning the leaves.
+    /// Compiles the tree into its flattened successor graph (docs/sbt-math.md §5.1), cloning the leaves.
     ///
     /// # Errors
     /// [`SbtError::Structure`] when [`Tree::validate`] fails.
@@ -248,7 +248,7 @@ pub struct FlatLeaf<L> {
     pub on_failure: Port,
 }
 
-/// The flattened successor graph of a tree (SBT-MATH §4.2): the leaves in depth-first
+/// The flattened successor graph of a tree (docs/sbt-math.md §5.1): the leaves in depth-first
 /// left-to-right order, each with its successor ports, and the entry port.
 ///
 /// Successors point forward only (to a larger leaf index or to a root port), so the leaf order

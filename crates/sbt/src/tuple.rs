@@ -1,10 +1,10 @@
-//! The SBT tuple (p_s, p_f, μ, ν) of a leaf or a subtree (SBT-MATH §0, §1.5).
+//! The SBT tuple (p_s, p_f, μ, ν) of a leaf or a subtree (docs/sbt-math.md §1).
 
 use serde::Serialize;
 
 use crate::error::{Result, SbtError};
 
-/// Tolerance of `|p_s + p_f − 1|` (SBT-MATH §1.5).
+/// Tolerance of `|p_s + p_f − 1|` (docs/sbt-math.md §1).
 pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-12;
 
 /// The SBT tuple of a leaf or subtree: probabilities of the two outcomes and the mean durations
@@ -14,7 +14,7 @@ pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-12;
 /// MTTF = E[duration | Failure] = 1/ν, because a condition (or a node made of conditions only)
 /// takes no time: its mean times are 0 and its rates would be infinite.
 ///
-/// A mean time is `None` exactly when its outcome has probability 0 (SBT-MATH §1.5, §3.2: it is
+/// A mean time is `None` exactly when its outcome has probability 0 (docs/sbt-math.md §1, §4.1: it is
 /// undefined and never used, since it always appears multiplied by that probability).
 ///
 /// Invariants (checked by every constructor): p_s, p_f ∈ [0, 1], |p_s + p_f − 1| ≤ 1e-12, mean

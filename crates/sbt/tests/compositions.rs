@@ -1,4 +1,4 @@
-//! SBT-MATH §3: closed forms = log-domain Lemma 9.2 = edge-reward form, on random trees of up
+//! docs/sbt-math.md §4: closed forms = log-domain Lemma 9.2 = edge-reward form, on random trees of up
 //! to 20 leaves; the routed Flat; μ_T; degenerate cases.
 
 use person_search_sbt::{
@@ -149,7 +149,7 @@ fn routed_fallback_with_returns_edge_reward() {
 
 #[test]
 fn recursion_equals_flattened_enumeration_on_nested_tree() {
-    // Fallback(Sequence(A, B), C): the hand check of §3.4.
+    // Fallback(Sequence(A, B), C): the hand check of docs/sbt-math.md §4.4.
     let tree = Tree::Fallback(vec![
         Tree::Sequence(vec![Tree::Leaf(a1()), Tree::Leaf(a2())]),
         Tree::Leaf(exp(0.7, 0.03, 0.25)),

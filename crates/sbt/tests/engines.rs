@@ -1,4 +1,4 @@
-//! SBT-MATH §7 items 2, 4–7: the engines against each other, against Monte Carlo and against
+//! docs/sbt-math.md §5–§8: the engines against each other, against Monte Carlo and against
 //! closed forms.
 
 use person_search_sbt::{
@@ -65,7 +65,7 @@ fn mode_f_equals_mode_x_when_rates_are_equal() {
 
 #[test]
 fn mode_f_differs_from_mode_x_when_rates_differ() {
-    // Not a tautology: with μ ≠ ν the two chains give different curves (table of §2.9).
+    // Not a tautology: with μ ≠ ν the two chains give different curves (table of docs/sbt-math.md §5.2).
     let grid = TimeGrid::new(10.0, 1.0).unwrap();
     let flat = seq2().flatten().unwrap();
     let f = dtmc(&flat, &grid, Mode::Flattened).unwrap();
@@ -403,7 +403,7 @@ fn schedule_against_monte_carlo_on_psbt_laws() {
 
 #[test]
 fn consistent_hybrid_failure_wait_action() {
-    // §1.3 (b) / §5.2: μ_w = 0.02, p′ = 0.9, T′ = −ln(0.1)/0.02 = 115.129 s.
+    // docs/sbt-math.md §2 and §9.1: μ_w = 0.02, p′ = 0.9, T′ = −ln(0.1)/0.02 = 115.129 s.
     let mu = 0.02;
     let t_prime = -(0.1_f64).ln() / mu;
     assert_close(t_prime, 115.129, 1e-3, "T′");
@@ -449,7 +449,7 @@ fn consistent_hybrid_failure_wait_action() {
 
 #[test]
 fn consistent_hybrid_success_return_action() {
-    // §5.4: l = 20 m, v̄ = 0.5 m/s, l_fail = 100 m: tuple (e^{−0.2}, 1 − e^{−0.2}, v̄/l, v̄/l_fail).
+    // docs/sbt-math.md §9.3: l = 20 m, v̄ = 0.5 m/s, l_fail = 100 m: tuple (e^{−0.2}, 1 − e^{−0.2}, v̄/l, v̄/l_fail).
     let r = HybridSuccess::new(0.5 / 20.0, 0.5 / 100.0).unwrap();
     let tu = r.tuple();
     assert_close(tu.p_success(), (-0.2_f64).exp(), 1e-15, "p_s");

@@ -1,4 +1,4 @@
-//! The tree JSON of SPEC §10: round trips, and one clear message for every kind of bad input.
+//! The tree JSON of docs/formats.md §6: round trips, and one clear message for every kind of bad input.
 
 use person_search_sbt::json::{parse_tree, tree_from_value, tree_to_string, tree_to_value};
 use person_search_sbt::{
@@ -7,14 +7,14 @@ use person_search_sbt::{
 
 use crate::util::{assert_close, cond, det, exp};
 
-const SPEC_EXAMPLE: &str = r#"{"type": "sequence", "children": [
+const TREE_EXAMPLE: &str = r#"{"type": "sequence", "children": [
   {"type": "fallback", "children": [
     {"type": "action", "name": "A1", "p_success": 0.8, "mu": 0.1, "nu": 0.5},
     {"type": "action", "name": "A2", "p_success": 0.6, "mu": 0.05, "nu": 0.2}]}]}"#;
 
 #[test]
 fn reads_the_spec_example() {
-    let t = parse_tree(SPEC_EXAMPLE).unwrap();
+    let t = parse_tree(TREE_EXAMPLE).unwrap();
     let (root, nodes) = compose(&t, Composition::ClosedForm).unwrap();
     assert_close(root.p_success(), 0.92, 1e-12, "p_s");
     assert_close(root.mtts().unwrap(), 11.5652174, 1e-7, "MTTS");
@@ -289,7 +289,7 @@ fn deep_nesting_is_refused() {
 
 #[test]
 fn every_truncation_and_corruption_is_an_error_not_a_panic() {
-    let text = tree_to_string(&parse_tree(SPEC_EXAMPLE).unwrap()).unwrap();
+    let text = tree_to_string(&parse_tree(TREE_EXAMPLE).unwrap()).unwrap();
     let text = text.trim_end();
     for (i, _) in text.char_indices() {
         let r = parse_tree(&text[..i]);

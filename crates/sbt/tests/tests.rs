@@ -1,8 +1,8 @@
-//! Integration tests of the SBT crate (one test binary), after SBT-MATH §7.
+//! Integration tests of the SBT crate (one test binary), after docs/sbt-math.md §12.
 
 #![expect(
     clippy::unreadable_literal,
-    reason = "reference values are copied digit for digit from SBT-MATH.md"
+    reason = "reference values are copied digit for digit from docs/sbt-math.md"
 )]
 
 mod compositions;

@@ -1,4 +1,4 @@
-//! SBT-MATH §6 and §7 item 8: uniformization against Padé (nalgebra's `exp`), row sums of G,
+//! docs/sbt-math.md §6: uniformization against Padé (nalgebra's `exp`), row sums of G,
 //! Poisson weights, triangular structure.
 
 use nalgebra::DMatrix;

@@ -23,12 +23,12 @@ pub fn cond(p_s: f64) -> Law {
     Condition::new(p_s).unwrap().into()
 }
 
-/// A1 of SBT-MATH §2.9.
+/// A1 of docs/sbt-math.md §3.
 pub fn a1() -> Law {
     exp(0.8, 0.1, 0.5)
 }
 
-/// A2 of SBT-MATH §2.9.
+/// A2 of docs/sbt-math.md §3.
 pub fn a2() -> Law {
     exp(0.6, 0.05, 0.2)
 }

@@ -1,4 +1,4 @@
-//! SBT-MATH §2.9 and §3.1: the worked examples SEQ2 = Sequence(A1, A2) and FB2 =
+//! docs/sbt-math.md §3–§5: the worked examples SEQ2 = Sequence(A1, A2) and FB2 =
 //! Fallback(A1, A2), number by number.
 
 use person_search_sbt::{
@@ -9,7 +9,7 @@ use person_search_sbt::{
 
 use crate::util::{a1, a2, assert_close, exp, fb2, seq2};
 
-/// The reference table of §2.9: t, SEQ F (s, f), SEQ X (s, f), FB F (s, f), FB X (s, f).
+/// The reference table of docs/sbt-math.md §5.2: t, SEQ F (s, f), SEQ X (s, f), FB F (s, f), FB X (s, f).
 const TABLE: [[f64; 9]; 4] = [
     [
         5.0, 0.037423, 0.114663, 0.023486, 0.233125, 0.368211, 0.006237, 0.332030, 0.035327,
@@ -230,7 +230,7 @@ fn tuples_of_seq2_and_fb2() {
     assert_close(t.mtts().unwrap(), 30.0, 1e-12, "SEQ MTTS (edge reward)");
     assert_close(t.mttf().unwrap(), 10.0, 1e-12, "SEQ MTTF (edge reward)");
     let t = flat_tuple(&fb2().flatten().unwrap());
-    // §3.3 check: E[T·1_S] = 0.8·10 + 0.2·2·0.6 + 0.2·0.6·20 = 10.64, and 10.64 / 0.92.
+    // docs/sbt-math.md §4.3 check: E[T·1_S] = 0.8·10 + 0.2·2·0.6 + 0.2·0.6·20 = 10.64, and 10.64 / 0.92.
     assert_close(t.mtts().unwrap() * 0.92, 10.64, 1e-12, "E[T·1_S]");
     assert_close(
         t.mtts().unwrap(),

@@ -1,5 +1,5 @@
 //! `person-search demo`: the whole pipeline on the built-in demo world, in one folder with an
-//! `index.html` (SPEC §0, §11).
+//! `index.html` (docs/design.md §1, §11).
 //!
 //! 1. `world/`: the demo world (map, truth, two days of patrol logs, named places);
 //! 2. `model/`: two models learned from the logs: `model.json` with the default hourly bins

@@ -1,5 +1,5 @@
 //! `person-search learn`: the people occurrence model from a robot's logs or a fixed sensor's
-//! tracks (SPEC §3).
+//! tracks (docs/design.md §5).
 
 use std::path::{Path, PathBuf};
 

@@ -1,4 +1,4 @@
-//! Executing person-search trees on a robot, and simulated field trials (paper §V-B, SPEC §9).
+//! Executing person-search trees on a robot, and simulated field trials (paper §V-B, docs/evaluation.md §2).
 //!
 //! ```text
 //! Plan ──executable_tree──▶ Tree<SearchLeaf> ──runtime::Executor──▶ ticks the leaves

@@ -1,4 +1,4 @@
-//! The people of a simulated run (SPEC §9): where the simulator's people come from.
+//! The people of a simulated run (docs/evaluation.md §2.2): where the simulator's people come from.
 //!
 //! - [`People::Truth`]: the demo world's truth process ([`TruthSampler`]): people who walk
 //!   between entrances, lifts and rooms and sit for a while.
@@ -27,7 +27,7 @@ use crate::model::{PeopleModel, RateField, TimeBins, TrackPoint};
 use crate::world::{PathCache, Person, TruthSampler};
 
 /// Default dwell time of a model person, seconds: a model event is a track segment, which
-/// lasts at most 20 s (SPEC §3), so a person standing for 20 s per event reproduces the
+/// lasts at most 20 s (docs/design.md §5), so a person standing for 20 s per event reproduces the
 /// occupancy the model was learned from.
 pub const DEFAULT_DWELL: f64 = 20.0;
 

@@ -1,4 +1,4 @@
-//! The simulated robot and world (SPEC §9): a [`Simulator`] implements [`Robot`] over a map, a
+//! The simulated robot and world (docs/evaluation.md §2.3): a [`Simulator`] implements [`Robot`] over a map, a
 //! [`Crowd`] of people and a seeded generator.
 //!
 //! # Time

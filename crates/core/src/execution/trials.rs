@@ -1,4 +1,4 @@
-//! Simulated field trials (paper §V-B, Table I and Fig. 8–9; SPEC §9).
+//! Simulated field trials (paper §V-B, Table I and Fig. 8–9; docs/evaluation.md §2).
 //!
 //! For every help location and run i = 0..K, a start time is drawn; at that time every
 //! strategy plans online from the people model (the model's time bin of the start time, as the

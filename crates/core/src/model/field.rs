@@ -64,7 +64,7 @@ pub fn for_each_disc_row(
 /// The admissible rates of one time bin (α/β for observed cells, 0 for unobserved ones) with
 /// per-row prefix sums, for the planner's inner loop.
 ///
-/// [`RateField::disc_sum`] (the μ of SPEC §4: the sum of λ over the admissible cells whose centre
+/// [`RateField::disc_sum`] (the μ of docs/sbt-math.md §9: the sum of λ over the admissible cells whose centre
 /// lies within r of a point) costs O(rows of the disc): with 1 m cells and r = 2 m, five
 /// subtractions. Build it once per plan with [`super::PeopleModel::rate_field`].
 #[derive(Debug, Clone, PartialEq)]

@@ -1,4 +1,4 @@
-//! Learning the model from a robot's logs or from fixed sensors (SPEC §3).
+//! Learning the model from a robot's logs or from fixed sensors (docs/design.md §5).
 //!
 //! **Steps.** Time is cut into observation steps of Δσ = [`LearnParams::step`] seconds on a fixed
 //! grid: step `k` covers `[k·Δσ, (k+1)·Δσ)` of *shifted* time `s = t + time_offset` (log time
@@ -53,7 +53,7 @@ pub struct TrackPoint {
     pub y: f64,
 }
 
-/// Parameters of learning (plain data; `Default` gives the paper's values, SPEC §1).
+/// Parameters of learning (plain data; `Default` gives the paper's values, docs/design.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LearnParams {
@@ -211,7 +211,7 @@ pub struct LearnStats {
 }
 
 /// Which model cells are free space: a cell is free when the map cell under its centre is free
-/// (SPEC §3: "cells whose centre lies … inside the map's free space"). Cells whose centre lies
+/// (docs/design.md §5: observed cells have their centre on free map space). Cells whose centre lies
 /// outside the map are not free.
 pub fn free_cells(map: &OccupancyGrid, geometry: &GridGeometry) -> Vec<bool> {
     (0..geometry.len())
@@ -335,7 +335,7 @@ fn step_range(first: f64, last: f64, params: &LearnParams) -> Result<(i64, i64),
     Ok((k0 as i64, k1 as i64))
 }
 
-/// Learns from a mobile robot's logs (SPEC §3), adding to `model`.
+/// Learns from a mobile robot's logs (docs/design.md §5), adding to `model`.
 ///
 /// `free` marks the model cells in free space ([`free_cells`]); `poses` must be in strictly
 /// increasing time order; `tracks` in any order (each track's own points in time order).

@@ -1,4 +1,4 @@
-//! The people occurrence model (SPEC §3, paper §III-B): a grid of piecewise-homogeneous Poisson
+//! The people occurrence model (docs/design.md §5, paper §III-B): a grid of piecewise-homogeneous Poisson
 //! rates, one Gamma(α, β) posterior per (cell, time bin).
 //!
 //! - **Cells.** A regular grid of square cells of [`ModelParams::cell_size`] metres. Built over a
@@ -70,7 +70,7 @@ use crate::grid::{GridError, GridGeometry, OccupancyGrid, Point};
 pub const DEFAULT_MAX_VARIANCE: f64 = 1.0 / 3600.0;
 
 /// Parameters of the model's shape, prior and admissibility (plain data; `Default` gives the
-/// paper's values, SPEC §1).
+/// paper's values, docs/design.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelParams {

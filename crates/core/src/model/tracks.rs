@@ -1,4 +1,4 @@
-//! Track filtering and segmentation: raw people tracks → track events (SPEC §3, paper §V).
+//! Track filtering and segmentation: raw people tracks → track events (docs/design.md §5, paper §V).
 
 use serde::Serialize;
 

@@ -1,5 +1,5 @@
 //! Analysis of one plan's tree with the SBT engines (`person_search_sbt`): the routed chain
-//! `c_1, R_1, c_2, R_2, …` of SPEC §4, every action a [`GridLaw`] (its true law on the grid)
+//! `c_1, R_1, c_2, R_2, …` of docs/sbt-math.md §10, every action a [`GridLaw`] (its true law on the grid)
 //! carrying the paper's SBT tuple for the DTMC engines; an instantaneous return (found at the
 //! help location) is a condition that always succeeds.
 

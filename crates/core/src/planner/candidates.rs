@@ -1,4 +1,4 @@
-//! Fast analysis of all candidate trees (SPEC §5): the 2·3ⁿ − 1 trees
+//! Fast analysis of all candidate trees (docs/sbt-math.md §10): the 2·3ⁿ − 1 trees
 //! `Sequence(Fallback(c_1, …, c_m), Return)`, with the return routed by which child succeeded.
 //!
 //! Candidates share prefixes: the trees are enumerated depth first over the places in tour
@@ -10,8 +10,8 @@
 //!   Σ_n Poisson(n; Λ·t_max)·P(absorbed in S by jump n). The jump-count distributions of a new
 //!   child and its return follow from the previous child's by one recurrence each, so a push
 //!   costs O(N) with N ≈ Λ·t_max + 6√(Λ·t_max) jumps. All terms are non-negative: no
-//!   cancellation. μ_T is the closed form of SBT-MATH §3.2 along the routed paths.
-//! - [`ScheduleAnalyser`] (exact, Engine B of SBT-MATH §4.4): the state is the start-time pmf of
+//!   cancellation. μ_T is the closed form of docs/sbt-math.md §4.1 along the routed paths.
+//! - [`ScheduleAnalyser`] (exact, the schedule engine of docs/sbt-math.md §7): the state is the start-time pmf of
 //!   the next child on the grid; a push convolves it with the child's failure kernel and adds the
 //!   success that completes (with the return) by t_max, using per-child kernels precomputed once.
 //!
@@ -71,7 +71,7 @@ pub struct Score {
     pub mu: f64,
 }
 
-/// Closed-form success statistics along the routed paths (SBT-MATH §3.2, §3.4): the
+/// Closed-form success statistics along the routed paths (docs/sbt-math.md §4.1, §4.4): the
 /// probability that the tree succeeds, and Σ P_k·T_k over the success paths.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PathStats {
@@ -366,7 +366,7 @@ pub enum Search {
     Full,
 }
 
-/// The best of the 2·3ⁿ − 1 candidate trees over `order` (SPEC §5): largest p_s,T(t_max),
+/// The best of the 2·3ⁿ − 1 candidate trees over `order` (docs/sbt-math.md §10): largest p_s,T(t_max),
 /// then larger μ_T, then fewer leaves; the first found in the enumeration order wins the
 /// remaining ties. Both searches give the same choice.
 pub fn choose(
@@ -1345,7 +1345,7 @@ mod tests {
 
     #[test]
     fn path_stats_match_sbt_math_fallback_example() {
-        // FB2 of SBT-MATH §2.9 with instantaneous returns: p_s = .92, MTTS = 11.5652174.
+        // FB2 of docs/sbt-math.md §3 with instantaneous returns: p_s = .92, MTTS = 11.5652174.
         let a = exp_child(0.8, 0.1, 0.5, None);
         let b = exp_child(0.6, 0.05, 0.2, None);
         let s = PathStats::root().push(&a).push(&b);

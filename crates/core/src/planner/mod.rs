@@ -1,4 +1,4 @@
-//! The planner (paper §IV, SPEC §5, §7, §8): from a help location, a people model and a map to
+//! The planner (paper §IV, docs/design.md §6–§8): from a help location, a people model and a map to
 //! the behavior tree the robot should run.
 //!
 //! ```text
@@ -11,7 +11,7 @@
 //!
 //! Every tree has the form `Sequence(Fallback(c_1, …, c_m), Return)`: a [`SearchTree`] lists
 //! the Fallback children as [`Step`]s; the return is implied, and for analysis the success of
-//! child k is followed by a return over child k's own return distance (SPEC §4).
+//! child k is followed by a return over child k's own return distance (docs/sbt-math.md §10).
 
 pub mod analysis;
 pub mod candidates;
@@ -46,7 +46,7 @@ pub enum TspMethod {
     Ga,
 }
 
-/// The strategies of SPEC §8.
+/// The strategies of docs/design.md §8.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
@@ -1058,7 +1058,7 @@ impl ActionSet {
         }
     }
 
-    /// The best of the 2·3ⁿ − 1 candidate trees over `order` (SPEC §5): largest p_s,T(t_max),
+    /// The best of the 2·3ⁿ − 1 candidate trees over `order` (docs/sbt-math.md §10): largest p_s,T(t_max),
     /// then larger μ_T, then fewer leaves; the first found in the enumeration order wins the
     /// remaining ties.
     pub fn best_candidate(&self, order: &[usize], engine: Engine, params: &PlannerParams) -> Best {

@@ -1,4 +1,4 @@
-//! Admissible cells and place sampling (paper §IV-B, SPEC §7).
+//! Admissible cells and place sampling (paper §IV-B, docs/design.md §7).
 
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -25,7 +25,7 @@ pub struct AdmissibleCell {
 }
 
 /// The admissible cells of a rate field for a help location whose distance field is `field`
-/// (SPEC §7): admissible rate > 0 (so observed), a free point inside the cell reachable from the
+/// (docs/design.md §7): admissible rate > 0 (so observed), a free point inside the cell reachable from the
 /// help location, path distance at most `max_distance`. In flat cell order.
 pub fn admissible_cells(
     rates: &RateField,

@@ -1,4 +1,4 @@
-//! The built-in demo world (SPEC §11): a university ground floor with people and a patrolling
+//! The built-in demo world (docs/design.md §11): a university ground floor with people and a patrolling
 //! robot, generated deterministically from a seed.
 //!
 //! - [`World::generate`] draws the building ([`Building`]: the 50 m × 25 m occupancy grid at

@@ -1,6 +1,6 @@
 //! The truth's expected rates per cell and time bin, in the people model's own units.
 //!
-//! The people model (SPEC §3) counts *track events*: a track is cut into segments (a new one when
+//! The people model (docs/design.md §5) counts *track events*: a track is cut into segments (a new one when
 //! the person has moved more than 1 m from the segment's first position or the segment has lasted
 //! 20 s) and each segment is one event at its first position and time. [`TruthRates`] applies
 //! the same rule to the *true* trajectories of the truth process, sampled every 0.2 s, with a
