@@ -1,4 +1,4 @@
-//! BehaviorTree.CPP v4 XML (FORMATS §2.1, SPEC §10): the exported person-search tree, with a
+//! BehaviorTree.CPP v4 XML (docs/formats.md §8): the exported person-search tree, with a
 //! complete `<TreeNodesModel>` so that Groot2 opens it and BehaviorTree.CPP loads it, and with
 //! every pose and path also in the string forms Nav2's BT ports parse (ROS 2 users: README,
 //! "ROS 2 / Nav2").
@@ -171,7 +171,7 @@ const PERSON_POSE_OUT: PortModel = PortModel {
     doc: "Pose of the person found (geometry_msgs/PoseStamped), written on SUCCESS",
 };
 
-/// The three custom nodes of a person-search tree (SPEC §10) and the model of the tree as a
+/// The three custom nodes of a person-search tree (docs/formats.md §8) and the model of the tree as a
 /// SubTree (its output ports).
 pub const NODE_MODELS: &[NodeModel] = &[
     NodeModel {
@@ -505,8 +505,8 @@ pub fn from_plan(plan: &Plan) -> XmlNode {
     export(plan, &ExportOptions::default())
 }
 
-/// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)` (SPEC §5, §10;
-/// the return is the plain single leaf: the robot drives back from wherever it found the
+/// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)`
+/// (docs/design.md §6, docs/formats.md §8; the return is the plain single leaf: the robot drives back from wherever it found the
 /// person). Waits face `options.wait_yaws`; a search's goal faces along the path's last
 /// segment, and its `path` port holds the planned polyline.
 pub fn export(plan: &Plan, options: &ExportOptions) -> XmlNode {
