@@ -506,8 +506,8 @@ pub fn from_plan(plan: &Plan) -> XmlNode {
 }
 
 /// The exported form of a plan's tree: `Sequence(Fallback(steps…), ReturnTo)`
-/// (docs/design.md §6, docs/formats.md §8; the return is the plain single leaf: the robot drives back from wherever it found the
-/// person). Waits face `options.wait_yaws`; a search's goal faces along the path's last
+/// (docs/design.md §6, docs/formats.md §8; the return is the plain single leaf: the robot
+/// drives back from wherever it found the person). Waits face `options.wait_yaws`; a search's goal faces along the path's last
 /// segment, and its `path` port holds the planned polyline.
 pub fn export(plan: &Plan, options: &ExportOptions) -> XmlNode {
     let frame = options.frame_id.as_str();
