@@ -37,7 +37,7 @@
 #     3 m apart; it also shows the found layer's waiting posterior at each place and warns about
 #     places in cells the layer did not observe for waiting (kept: the harness measures the
 #     estimator as it is);
-#  5. runs `trials --replay` (all seven strategies, RUNS runs per place, seed SEED) into
+#  5. runs `trials --replay` (all eight strategies, RUNS runs per place, seed SEED) into
 #     OUT/<name>/trials;
 #  6. pools all runs (example `pool_calibration`): per strategy over all datasets and places the
 #     gap mean exact p_s,T(t_max) − share found and back by t_max (criterion |gap| <= 0.07), and
@@ -47,8 +47,8 @@
 #     maps of eth and hotel have such places at the edge of the view). Written to
 #     OUT/pooled.json and OUT/pooled.md, and printed.
 #
-# Runtime: about a minute on 2 cores after the build (4 datasets x 6 places x 7 strategies x 40
-# runs = 6,720 replayed runs).
+# Runtime: about a minute on 2 cores after the build (4 datasets x 6 places x 8 strategies x 40
+# runs = 7,680 replayed runs).
 set -euo pipefail
 
 if [[ $# -lt 1 || $# -gt 2 || $1 == -h || $1 == --help ]]; then
