@@ -3,7 +3,7 @@
 
 use person_search_core::actions::{ActionParams, WaitAction};
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
-use person_search_core::model::found::{FoundCounts, FoundLayer};
+use person_search_core::model::found::{FoundCounts, FoundLayer, WaitFound};
 use person_search_core::model::{
     FoundParams, LearnParams, ModelParams, PeopleModel, TrackPoint, free_cells, learn_found_static,
     learn_static,
@@ -195,6 +195,60 @@ fn people_who_come_together_are_one_chance_not_several() {
         finds += x.search_n.iter().sum::<f64>();
     }
     assert!(finds > 100.0, "{finds}");
+}
+
+/// Stayers only, as in [`tracks`], arriving as a Poisson process of `STAY_RATE` on average:
+/// evenly, or (`bursty`) at three times that rate in the first ten minutes of every half hour
+/// and never in the other twenty.
+fn stayers(seed: u64, bursty: bool) -> Vec<TrackPoint> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    let rate = if bursty { 3.0 * STAY_RATE } else { STAY_RATE };
+    let exp = |rng: &mut ChaCha8Rng| -(1.0 - rng.random::<f64>()).ln() / rate;
+    let mut t = exp(&mut rng);
+    let mut id = 0;
+    while t < SPAN - STAY {
+        if !bursty || t % 1800.0 < 600.0 {
+            id += 1;
+            let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+            let mut s = (t * 5.0).ceil() / 5.0;
+            while s <= t + STAY {
+                out.push(TrackPoint {
+                    t: s,
+                    track: id,
+                    x: 5.5 + dx,
+                    y: 6.5 + dy,
+                });
+                s += 0.2;
+            }
+        }
+        t += exp(&mut rng);
+    }
+    out.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
+    out
+}
+
+#[test]
+fn a_place_that_is_busy_in_bursts_is_predicted_to_be_found_later() {
+    // The same mean rate, once even and once in bursts with twenty-minute quiet spells: the
+    // spread between five-minute pieces of the watch shows the bursts as the time factor, and
+    // from a random moment the bursty place keeps a robot waiting much longer (two thirds of
+    // the moments lie in a quiet spell), and so must the prediction.
+    let cell = |m: &PeopleModel| m.geometry().index_of(Point::new(5.5, 6.5)).unwrap();
+    let (_, even) = learn_from(&stayers(11, false));
+    let (_, bursty) = learn_from(&stayers(11, true));
+    let we = even.found().unwrap().wait(cell(&even), 0);
+    let wb = bursty.found().unwrap().wait(cell(&bursty), 0);
+    assert!(we.dispersion < 0.2, "even: d = {}", we.dispersion);
+    assert!(wb.dispersion > 1.0, "bursty: d = {}", wb.dispersion);
+    // Both rates are about STAY_RATE (fewer arrivals find the bursty place empty), but waiting
+    // 200 s there finds someone far less often. The truth from a random moment: even,
+    // 1 − (1 − p0)·e^(−197/120) ≈ 0.84; bursty, a third of the moments in a burst (≈ 0.99)
+    // and two thirds in a quiet spell of up to 1200 s (found only if the next burst begins
+    // within 197 s), ≈ 0.45.
+    let p = |w: &WaitFound| 1.0 - w.survival(200.0, 3.0);
+    assert!((p(&we) - 0.84).abs() < 0.04, "even: {}", p(&we));
+    assert!((p(&wb) - 0.45).abs() < 0.1, "bursty: {}", p(&wb));
 }
 
 #[test]
