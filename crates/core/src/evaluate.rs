@@ -31,7 +31,7 @@ pub struct EvalParams {
     pub seed: u64,
     /// Report times in seconds (default: 20, 40, …, 140, as the paper's Fig. 5).
     pub times: Vec<f64>,
-    /// Strategies to compare (default: all seven).
+    /// Strategies to compare (default: all eight).
     pub strategies: Vec<Strategy>,
 }
 

@@ -88,7 +88,7 @@ pub struct TrialParams {
     pub runs: usize,
     /// Seed (default: 1).
     pub seed: u64,
-    /// Strategies, in report order (default: all seven).
+    /// Strategies, in report order (default: all eight).
     pub strategies: Vec<Strategy>,
     /// Start times (default: observed bins).
     pub start: StartTimes,
