@@ -943,7 +943,7 @@ impl ActionSet {
     }
 
     /// This set with `extra` places appended (indices from `places.len()` on): the paths
-    /// between the existing places are kept, the new pairs are planned as [`Self::new`] does,
+    /// between the existing places are kept, the new pairs are planned as `ActionSet::new` does,
     /// so every action over the existing places is the same.
     ///
     /// # Errors

@@ -206,8 +206,8 @@ impl Goal {
     }
 }
 
-/// A child's analysis on the grid: h[q] = P(the child and its return both succeed within q
-/// steps), hc[q] = Σ_{r ≤ q} h[r], and the failure pmf.
+/// A child's analysis on the grid: `h[q]` = P(the child and its return both succeed within q
+/// steps), `hc[q]` = Σ_{r ≤ q} `h[r]`, and the failure pmf.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kernel {
     h: Vec<f64>,
@@ -611,8 +611,8 @@ impl<'a> Space<'a> {
         if n > cap as f64 { cap + 1 } else { n as usize }
     }
 
-    /// Exact search: every tree, depth first with shared prefixes, subtrees cut by
-    /// [`Goal::bound`]. Returns the best and its evaluation.
+    /// Exact search: every tree, depth first with shared prefixes, subtrees cut by the
+    /// objective's bound (`Goal::bound`). Returns the best and its evaluation.
     pub fn enumerate(&mut self) -> Option<(Cand, Eval)> {
         let mut best: Option<(Cand, Eval, usize)> = None;
         let root = self.goal.root();
