@@ -180,3 +180,219 @@ fn quick_demo_writes_a_consistent_report() {
         assert!(!html.contains(bad), "the page references {bad}");
     }
 }
+
+/// The stored digest of `demo --quick`: one `sha256  relative/path` line per output file.
+const DIGEST: &str = "tests/data/demo_quick.digest";
+
+/// Keys whose values are wall-clock times, dropped from every JSON file before hashing:
+/// plan.json's `timings_ms` and psbt-opt's `optimiser.search_ms` / `optimiser.pool_ms`, and
+/// demo.json's per-plan `plan_ms`.
+const TIMING_KEYS: [&str; 4] = ["timings_ms", "plan_ms", "search_ms", "pool_ms"];
+
+fn drop_timing_keys(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for k in TIMING_KEYS {
+                m.remove(k);
+            }
+            m.values_mut().for_each(drop_timing_keys);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(drop_timing_keys),
+        _ => {}
+    }
+}
+
+/// Drops the CSV column `name` (the files have no quoted commas in their header or in
+/// that column's rows: every column of results.csv is a number or an id).
+fn drop_csv_column(text: &str, name: &str) -> String {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let Some(k) = header.iter().position(|h| *h == name) else {
+        return text.to_string();
+    };
+    let mut out = String::new();
+    for line in std::iter::once(header.join(",")).chain(lines.map(str::to_string)) {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        if k < cells.len() {
+            cells.remove(k);
+        }
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Blanks (to `_`) the cells of every HTML table column headed by one of `names` (the
+/// report's tables are `<table><thead><tr><th>…</th>…</tr></thead><tbody><tr><td>…</td>…`
+/// with no attributes on the cells).
+fn blank_html_columns(html: &str, names: &[&str]) -> String {
+    let mut out = String::new();
+    let mut rest = html;
+    while let Some(start) = rest.find("<table>") {
+        let end = rest[start..]
+            .find("</table>")
+            .map_or(rest.len(), |e| start + e + "</table>".len());
+        out.push_str(&rest[..start]);
+        let table = &rest[start..end];
+        let (head, body) = table.split_once("</thead>").unwrap_or((table, ""));
+        let heads: Vec<&str> = head
+            .split("<th>")
+            .skip(1)
+            .map(|c| c.split("</th>").next().unwrap_or(""))
+            .collect();
+        let blank: Vec<usize> = (0..heads.len())
+            .filter(|&k| names.contains(&heads[k]))
+            .collect();
+        if blank.is_empty() {
+            out.push_str(table);
+        } else {
+            out.push_str(head);
+            out.push_str("</thead>");
+            let rows: Vec<String> = body
+                .split("<tr>")
+                .map(|row| {
+                    let mut cells: Vec<String> = row.split("<td>").map(str::to_string).collect();
+                    for &k in &blank {
+                        if let Some(c) = cells.get_mut(k + 1) {
+                            let tail = c.find("</td>").map_or("", |e| &c[e..]).to_string();
+                            *c = format!("_{tail}");
+                        }
+                    }
+                    cells.join("<td>")
+                })
+                .collect();
+            out.push_str(&rows.join("<tr>"));
+        }
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The bytes of one output file with its wall-clock times removed.
+///
+/// - `*.json`: the [`TIMING_KEYS`] anywhere, and demo.json's top-level `seconds` (the stage
+///   times), are dropped; the rest is hashed as compact JSON.
+/// - `evaluation/results.csv`: the `plan_ms` column is dropped.
+/// - `index.html`: the header's `made in N s` becomes `made in _ s`, and the cells of the
+///   `plan ms` (plan tables) and `seconds` (stage times) columns become `_`.
+///
+/// Every other file is hashed as written: `demo --quick` twice, and with
+/// `RAYON_NUM_THREADS=1` and `2`, differs only in these places.
+fn without_timings(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
+    if Path::new(rel).extension().is_some_and(|e| e == "json") {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        drop_timing_keys(&mut v);
+        if rel == "demo.json"
+            && let Some(m) = v.as_object_mut()
+        {
+            m.remove("seconds");
+        }
+        return serde_json::to_vec(&v).unwrap();
+    }
+    if rel == "evaluation/results.csv" {
+        let text = String::from_utf8(bytes).unwrap();
+        return drop_csv_column(&text, "plan_ms").into_bytes();
+    }
+    if rel == "index.html" {
+        let mut text = String::from_utf8(bytes).unwrap();
+        if let Some(k) = text.find("made in ") {
+            let from = k + "made in ".len();
+            if let Some(n) = text[from..].find(" s") {
+                text.replace_range(from..from + n, "_");
+            }
+        }
+        return blank_html_columns(&text, &["plan ms", "seconds"]).into_bytes();
+    }
+    bytes
+}
+
+/// Every file under `dir` as `/`-separated relative paths, sorted.
+fn files_under(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap();
+                let parts: Vec<String> = rel
+                    .components()
+                    .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                    .collect();
+                out.push(parts.join("/"));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// `demo --quick` writes the same bytes as when the digest was stored, wall-clock times
+/// removed (see [`without_timings`]): a whole-pipeline check that a refactoring changed no
+/// behaviour. The output does not depend on the number of worker threads (checked with
+/// `RAYON_NUM_THREADS=1` and `2`).
+///
+/// Only commits that change behaviour on purpose update the digest, and say so in their
+/// message. To regenerate it: `UPDATE_DIGEST=1 cargo test -p person-search --test tests
+/// demo::quick_demo_digest`, which rewrites `crates/cli/tests/data/demo_quick.digest`.
+#[test]
+fn quick_demo_digest() {
+    use sha2::{Digest, Sha256};
+    use std::fmt::Write as _;
+
+    let dir = tempfile::tempdir().unwrap();
+    // A relative --out, so the paths written into the files (trials/table.*) are the same
+    // in every run.
+    let r = crate::util::run_in(Some(dir.path()), &["demo", "--quick", "--out", "demo"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let out = dir.path().join("demo");
+    let mut digest = String::new();
+    for rel in files_under(&out) {
+        let bytes = without_timings(&rel, std::fs::read(out.join(&rel)).unwrap());
+        for byte in Sha256::digest(&bytes) {
+            let _ = write!(digest, "{byte:02x}");
+        }
+        let _ = writeln!(digest, "  {rel}");
+    }
+    let stored_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(DIGEST);
+    if std::env::var_os("UPDATE_DIGEST").is_some_and(|v| v == "1") {
+        std::fs::write(&stored_path, &digest).unwrap();
+        return;
+    }
+    let stored = std::fs::read_to_string(&stored_path).unwrap_or_default();
+    if stored == digest {
+        return;
+    }
+    let parse = |text: &str| -> std::collections::BTreeMap<String, String> {
+        text.lines()
+            .filter_map(|l| l.split_once("  "))
+            .map(|(h, p)| (p.to_string(), h.to_string()))
+            .collect()
+    };
+    let (want, got) = (parse(&stored), parse(&digest));
+    let mut report = String::new();
+    for (p, h) in &got {
+        match want.get(p) {
+            None => {
+                let _ = writeln!(report, "  new file {p}");
+            }
+            Some(w) if w != h => {
+                let _ = writeln!(report, "  differs  {p}");
+            }
+            Some(_) => {}
+        }
+    }
+    for p in want.keys().filter(|p| !got.contains_key(*p)) {
+        let _ = writeln!(report, "  missing  {p}");
+    }
+    panic!(
+        "demo --quick output differs from {DIGEST}:\n{report}\
+         If the change of behaviour is on purpose, regenerate the digest with\n  \
+         UPDATE_DIGEST=1 cargo test -p person-search --test tests demo::quick_demo_digest\n\
+         and say so in the commit message."
+    );
+}
