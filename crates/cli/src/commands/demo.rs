@@ -38,9 +38,10 @@ use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
 use serde::Serialize;
 
-use crate::commands::evaluate::render as render_evaluation;
-use crate::commands::plan::{PlanFiles, World};
 use crate::output::json_text;
+use crate::shared::evaluation_files::render as render_evaluation;
+use crate::shared::plan_files::PlanFiles;
+use crate::shared::world::World;
 
 /// `person-search demo`
 #[derive(Debug, Args)]

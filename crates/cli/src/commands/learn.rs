@@ -18,6 +18,8 @@ use person_search_io::model_file::{ModelMeta, write_model};
 use serde::Serialize;
 
 use crate::output::json_text;
+use crate::shared::config::load_config;
+use crate::shared::parse::parse_time_of_day;
 
 /// `person-search learn`
 #[derive(Debug, Args)]
@@ -104,23 +106,6 @@ pub struct LearnArgs {
     pub json: bool,
 }
 
-/// Parses seconds (`3600`, `-5.5`) or a time of day `HH:MM[:SS]`.
-pub fn parse_time_of_day(text: &str) -> Result<f64> {
-    let t = text.trim();
-    if let Ok(v) = t.parse::<f64>()
-        && v.is_finite()
-    {
-        return Ok(v);
-    }
-    let parts: Vec<&str> = t.split(':').collect();
-    let parsed: Option<Vec<u32>> = parts.iter().map(|p| p.parse::<u32>().ok()).collect();
-    match (parts.len(), parsed.as_deref()) {
-        (2, Some(&[h, m])) if h < 24 && m < 60 => Ok(f64::from(h * 3600 + m * 60)),
-        (3, Some(&[h, m, s])) if h < 24 && m < 60 && s < 60 => Ok(f64::from(h * 3600 + m * 60 + s)),
-        _ => bail!("{text:?} is not a time (expected seconds or HH:MM[:SS], e.g. 13:30)"),
-    }
-}
-
 #[derive(Serialize)]
 struct Summary<'a> {
     schema: &'static str,
@@ -137,7 +122,7 @@ struct Summary<'a> {
 
 /// Runs `learn`.
 pub fn run(a: &LearnArgs) -> Result<()> {
-    let config = crate::commands::plan::load_config(a.config.as_deref())?;
+    let config = load_config(a.config.as_deref())?;
     let (m, l) = (config.model, config.learn);
     let params = ModelParams {
         cell_size: a.cell_size.unwrap_or(m.cell_size),
@@ -364,20 +349,4 @@ fn check_overlap(file: &Path, tracks: &[TrackPoint], g: &GridGeometry) -> Result
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn times_of_day() {
-        assert_eq!(parse_time_of_day("0").unwrap(), 0.0);
-        assert_eq!(parse_time_of_day("13:30").unwrap(), 48_600.0);
-        assert_eq!(parse_time_of_day("07:05:09").unwrap(), 25_509.0);
-        assert_eq!(parse_time_of_day("-5.5").unwrap(), -5.5);
-        assert!(parse_time_of_day("25:00").is_err());
-        assert!(parse_time_of_day("nan").is_err());
-        assert!(parse_time_of_day("12:xx").is_err());
-    }
 }

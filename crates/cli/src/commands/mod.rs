@@ -11,7 +11,7 @@ pub mod plan;
 pub mod trials;
 pub mod world;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 use crate::args::{Cli, Command, MapCommand};
 
@@ -35,20 +35,5 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Model(model::ModelCommand::Query(a)) => model::query(&a),
         Command::Model(model::ModelCommand::Render(a)) => model::render(&a),
         Command::World(c) => world::run(&c),
-    }
-}
-
-/// The most worker threads `--threads` may ask for: more only costs memory (each thread has its
-/// own stack) and no machine this runs on has that many cores.
-pub const MAX_THREADS: usize = 256;
-
-/// Checks `--threads`: 1 to [`MAX_THREADS`], or absent (all cores).
-pub fn check_threads(threads: Option<usize>) -> Result<()> {
-    match threads {
-        Some(0) => bail!("--threads 0: expected at least one thread"),
-        Some(n) if n > MAX_THREADS => {
-            bail!("--threads {n}: expected at most {MAX_THREADS} threads")
-        }
-        _ => Ok(()),
     }
 }

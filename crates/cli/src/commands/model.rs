@@ -12,8 +12,8 @@ use person_search_io::model_file::{MODEL_SCHEMA, read_model};
 use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
 use serde::Serialize;
 
-use crate::commands::learn::parse_time_of_day;
 use crate::output::json_text;
+use crate::shared::world::BinChoice;
 
 /// `person-search model ...`
 #[derive(Debug, Subcommand)]
@@ -24,45 +24,6 @@ pub enum ModelCommand {
     Query(ModelQueryArgs),
     /// An SVG heat map of one bin's rates over the map.
     Render(ModelRenderArgs),
-}
-
-/// Which time bin: `--time HH:MM` or `--bin K`.
-#[derive(Debug, Args)]
-#[group(multiple = false)]
-pub struct BinChoice {
-    /// Time of day (HH:MM or HH:MM:SS, or seconds within the period); its bin is used.
-    #[arg(long)]
-    pub time: Option<String>,
-    /// Time bin index.
-    #[arg(long)]
-    pub bin: Option<usize>,
-}
-
-impl BinChoice {
-    /// The chosen bin, or the bin with the most observed cells (the earliest on ties) when
-    /// neither flag is given.
-    pub fn resolve_or_busiest(&self, model: &PeopleModel) -> Result<usize> {
-        Ok(match self.resolve(model)? {
-            Some(b) => b,
-            None => (0..model.bins().count())
-                .rev()
-                .max_by_key(|&b| model.observed_count(b))
-                .unwrap_or(0),
-        })
-    }
-
-    fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
-        let n = model.bins().count();
-        match (&self.time, self.bin) {
-            (Some(t), _) => Ok(Some(model.bin_of(parse_time_of_day(t)?))),
-            (None, Some(k)) if k < n => Ok(Some(k)),
-            (None, Some(k)) => bail!(
-                "--bin {k} is out of range (the model has bins 0 to {})",
-                n - 1
-            ),
-            (None, None) => Ok(None),
-        }
-    }
 }
 
 /// `person-search model info`

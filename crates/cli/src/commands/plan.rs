@@ -3,24 +3,17 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
-use person_search_core::grid::Point;
-use person_search_core::model::PeopleModel;
-use person_search_core::planner::opt::Objective;
-use person_search_core::planner::{Plan, PlanRates, RatesChoice, Strategy};
-use person_search_core::planning::PlanningSpace;
-use person_search_io::atomic::{create_dir, write_atomic};
-use person_search_io::bt_xml::{ExportOptions, check_frame_id, export, facing_yaws, write_tree};
-use person_search_io::config::{Config, read_config};
-use person_search_io::map::{LoadedMap, load_map};
-use person_search_io::model_file::read_model;
-use person_search_io::plan_file::{InputsJson, plan_json};
-use person_search_report::plan_svg::{PlanPictureOptions, plan_picture};
-use person_search_sbt::Engine;
+use person_search_core::planner::{Plan, Strategy};
+use person_search_io::atomic::create_dir;
+use person_search_io::bt_xml::check_frame_id;
+use person_search_io::plan_file::InputsJson;
 
-use crate::commands::model::BinChoice;
-use crate::output::json_text;
+use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
+use crate::shared::parse::parse_point;
+use crate::shared::plan_files::PlanFiles;
+use crate::shared::world::{BinChoice, World};
 
 /// `person-search plan`
 #[derive(Debug, Args)]
@@ -68,117 +61,6 @@ pub struct PlanArgs {
     pub out: PathBuf,
 }
 
-/// Parses `X,Y`.
-pub fn parse_point(flag: &str, text: &str) -> Result<Point> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let [x, y] = parts.as_slice() else {
-        bail!("{flag} {text:?}: expected two numbers X,Y in metres (e.g. 12.5,-3)");
-    };
-    let (Ok(x), Ok(y)) = (x.parse::<f64>(), y.parse::<f64>()) else {
-        bail!("{flag} {text:?}: expected two numbers X,Y in metres (e.g. 12.5,-3)");
-    };
-    if !(x.is_finite() && y.is_finite()) {
-        bail!("{flag} {text:?}: coordinates must be finite");
-    }
-    Ok(Point::new(x, y))
-}
-
-/// Applies `--rates auto|found|occurrence` to the configuration.
-pub fn apply_rates_flag(config: &mut Config, flag: Option<&str>) -> Result<()> {
-    if let Some(text) = flag {
-        config.planner.rates = RatesChoice::from_id(text.trim())
-            .with_context(|| format!("--rates {text:?}: expected auto, found or occurrence"))?;
-    }
-    Ok(())
-}
-
-/// `--objective` and `--deadline` (what `psbt-opt` optimises).
-#[derive(Debug, Clone, Default, Args)]
-pub struct ObjectiveArgs {
-    /// What psbt-opt optimises: time (expected time until back with a helper, with
-    /// p_s,T(t_max) no lower than PSBT's), p-success (p_s,T(t_max)), deadline (p_s,T(D))
-    /// (overrides `[planner] objective`).
-    #[arg(long)]
-    pub objective: Option<String>,
-    /// The deadline D in seconds of `--objective deadline` (default t_max; overrides
-    /// `[planner] deadline`).
-    #[arg(long, allow_negative_numbers = true)]
-    pub deadline: Option<f64>,
-}
-
-/// Applies `--objective` and `--deadline` to the configuration (after `--t-max`).
-pub fn apply_objective_flags(config: &mut Config, a: &ObjectiveArgs) -> Result<()> {
-    if let Some(text) = &a.objective {
-        config.planner.objective = Objective::from_id(text.trim()).with_context(|| {
-            format!("--objective {text:?}: expected time, p-success or deadline")
-        })?;
-    }
-    if let Some(d) = a.deadline {
-        let t_max = config.planner.actions.t_max;
-        if !(d.is_finite() && d > 0.0 && d <= t_max) {
-            bail!("--deadline {d}: expected seconds in (0, t_max = {t_max}]");
-        }
-        config.planner.deadline = Some(d);
-    }
-    Ok(())
-}
-
-/// The configuration from `--config` (or the defaults).
-pub fn load_config(path: Option<&Path>) -> Result<Config> {
-    match path {
-        Some(p) => Ok(read_config(p)?),
-        None => Ok(Config::default()),
-    }
-}
-
-/// Map, planning space, model and the rate field of the chosen bin, with the checks shared by
-/// `plan`, `evaluate` and `trials`.
-pub struct World {
-    /// The map.
-    pub map: LoadedMap,
-    /// Its planning space.
-    pub space: PlanningSpace,
-    /// The model.
-    pub model: PeopleModel,
-    /// The chosen bin.
-    pub bin: usize,
-    /// The chosen bin's rates: the found-person layer or the occurrence rates
-    /// (`[planner] rates`).
-    pub rates: PlanRates,
-}
-
-impl World {
-    /// Loads everything.
-    pub fn load(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
-        let loaded = load_map(map)?;
-        let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
-        let model_path = model;
-        let (model, _) = read_model(model_path)?;
-        let bin = when.resolve_or_busiest(&model)?;
-        let rates = PlanRates::of(&model, bin, config.planner.rates)
-            .with_context(|| format!("{}", model_path.display()))?;
-        Ok(Self {
-            map: loaded,
-            space,
-            model,
-            bin,
-            rates,
-        })
-    }
-
-    /// Observed mask of the chosen bin (for pictures): of the layer planned on.
-    pub fn observed(&self) -> Vec<bool> {
-        match (&self.rates, self.model.found()) {
-            (PlanRates::Found(_), Some(layer)) => (0..self.model.cell_count())
-                .map(|c| layer.wait(c, self.bin).observed)
-                .collect(),
-            _ => (0..self.model.cell_count())
-                .map(|c| self.model.is_observed(c, self.bin))
-                .collect(),
-        }
-    }
-}
-
 /// Runs `plan`.
 pub fn run(a: &PlanArgs) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
@@ -221,88 +103,6 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     files.write(&a.out)?;
     print_summary(&plan, &files, &a.out)?;
     Ok(())
-}
-
-/// The three output files of a plan, rendered in memory (written only once all succeed).
-pub struct PlanFiles {
-    /// tree.xml
-    pub xml: Vec<u8>,
-    /// plan.json
-    pub json: String,
-    /// plan.svg
-    pub svg: String,
-    /// The strategy's prediction at t_max and its mean time to success.
-    pub headline: (f64, Option<f64>, f64),
-}
-
-impl PlanFiles {
-    /// Renders the files of `plan` made in `world` with `config`; `inputs` is the provenance
-    /// written into plan.json.
-    pub fn render(plan: &Plan, world: &World, config: &Config, inputs: InputsJson) -> Result<Self> {
-        let (prediction, exact) = plan.predictions().context("analysing the chosen tree")?;
-        let engine = Engine::from(plan.strategy.engine());
-        let p_tmax = prediction.curves.final_success();
-        let headline = (
-            p_tmax,
-            prediction.mean_time_to_success(),
-            exact.curves.final_success(),
-        );
-        let t_max = config.planner.actions.t_max;
-        let comment = format!(
-            "person-search plan: strategy {}, time bin {}, help location ({:.3}, {:.3}); \
-             predicted p_s,T({t_max} s) = {p_tmax:.4} ({}), exact {:.4}",
-            plan.strategy.id(),
-            plan.bin,
-            plan.help.x,
-            plan.help.y,
-            engine.name(),
-            headline.2
-        );
-        let export_options = ExportOptions {
-            frame_id: config.map.frame_id.clone(),
-            wait_yaws: facing_yaws(
-                plan,
-                world.rates.field(),
-                config.planner.actions.detection_radius,
-            ),
-        };
-        let xml = write_tree(&export(plan, &export_options), Some(&comment));
-        let parameters = serde_json::to_value(&config.planner)?;
-        let json = json_text(&plan_json(plan, &prediction, &exact, parameters, inputs))?;
-        let title = format!(
-            "{} from {} at bin {}: p_s,T({t_max} s) = {p_tmax:.3} ({}), exact {:.3}",
-            plan.strategy.id(),
-            plan.actions.places[0].id,
-            plan.bin,
-            engine.name(),
-            headline.2
-        );
-        let svg = plan_picture(
-            &world.map.grid,
-            world.rates.field(),
-            &world.observed(),
-            plan,
-            &PlanPictureOptions {
-                title,
-                detection_radius: config.planner.actions.detection_radius,
-                ..PlanPictureOptions::default()
-            },
-        );
-        Ok(Self {
-            xml,
-            json,
-            svg,
-            headline,
-        })
-    }
-
-    /// Writes the files into `dir` (each atomically).
-    pub fn write(&self, dir: &Path) -> Result<()> {
-        write_atomic(&dir.join("tree.xml"), &self.xml)?;
-        write_atomic(&dir.join("plan.json"), self.json.as_bytes())?;
-        write_atomic(&dir.join("plan.svg"), self.svg.as_bytes())?;
-        Ok(())
-    }
 }
 
 /// Prints what `plan` did.

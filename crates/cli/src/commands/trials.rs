@@ -31,9 +31,10 @@ use person_search_io::world::{parse_truth, read_places};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
 
-use crate::commands::evaluate::parse_strategies;
-use crate::commands::model::BinChoice;
-use crate::commands::plan::{World, load_config, parse_point};
+use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
+use crate::shared::parse::{parse_point, parse_strategies, parse_time_of_day};
+use crate::shared::threads::check_threads;
+use crate::shared::world::{BinChoice, World};
 
 /// `person-search trials`
 #[derive(Debug, Args)]
@@ -125,7 +126,7 @@ pub struct TrialsArgs {
     pub rates: Option<String>,
     /// psbt-opt's objective and deadline.
     #[command(flatten)]
-    pub objective: crate::commands::plan::ObjectiveArgs,
+    pub objective: ObjectiveArgs,
     /// Times t in seconds, comma-separated, at which the predicted p_s,T(t) is compared with
     /// the share of runs found and back by t (calibration files); each in (0, t_max], t_max is
     /// always added (default: the quarters of t_max, 50,100,150,200).
@@ -298,7 +299,7 @@ fn parse_checkpoints(list: Option<&[String]>, t_max: f64) -> Result<Vec<f64>> {
 
 /// Parses `--hours HH:MM-HH:MM` into seconds of the day.
 fn parse_hours(text: &str) -> Result<(f64, f64)> {
-    let parse = |t: &str| crate::commands::learn::parse_time_of_day(t.trim());
+    let parse = |t: &str| parse_time_of_day(t.trim());
     let Some((a, b)) = text.split_once('-') else {
         bail!("--hours {text:?}: expected HH:MM-HH:MM (e.g. 08:00-18:00)");
     };
@@ -329,8 +330,8 @@ pub struct TrialsDone {
 /// Runs the trials of `a` and renders their files (writes nothing).
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let mut config = load_config(a.config.as_deref())?;
-    crate::commands::plan::apply_rates_flag(&mut config, a.rates.as_deref())?;
-    crate::commands::plan::apply_objective_flags(&mut config, &a.objective)?;
+    apply_rates_flag(&mut config, a.rates.as_deref())?;
+    apply_objective_flags(&mut config, &a.objective)?;
     if a.calibration && config.planner.rates == person_search_core::planner::RatesChoice::Found {
         bail!(
             "--calibration checks the occurrence layer's analysis (people appear at its rates and \
@@ -345,7 +346,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     if a.runs == 0 || a.runs > 1_000_000 {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
-    crate::commands::check_threads(a.threads)?;
+    check_threads(a.threads)?;
     let base = config.simulation;
     let sight = match a.sight.as_deref() {
         Some(text) => Sight::from_id(text.trim())

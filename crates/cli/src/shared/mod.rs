@@ -1,0 +1,10 @@
+//! What the command modules share, so that no command module imports another: loading the
+//! world a command plans in, parsing flag values, the configuration and its flags, and the
+//! output files of a plan and of an evaluation (written by their commands and by `demo`).
+
+pub mod config;
+pub mod evaluation_files;
+pub mod parse;
+pub mod plan_files;
+pub mod threads;
+pub mod world;

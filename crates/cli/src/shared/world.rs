@@ -1,0 +1,102 @@
+//! The world a command plans in: map, planning space, model and the chosen bin's rates.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use person_search_core::model::PeopleModel;
+use person_search_core::planner::PlanRates;
+use person_search_core::planning::PlanningSpace;
+use person_search_io::config::Config;
+use person_search_io::map::{LoadedMap, load_map};
+use person_search_io::model_file::read_model;
+
+use crate::shared::parse::parse_time_of_day;
+
+/// Which time bin: `--time HH:MM` or `--bin K`.
+#[derive(Debug, Args)]
+#[group(multiple = false)]
+pub struct BinChoice {
+    /// Time of day (HH:MM or HH:MM:SS, or seconds within the period); its bin is used.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Time bin index.
+    #[arg(long)]
+    pub bin: Option<usize>,
+}
+
+impl BinChoice {
+    /// The chosen bin, or the bin with the most observed cells (the earliest on ties) when
+    /// neither flag is given.
+    pub fn resolve_or_busiest(&self, model: &PeopleModel) -> Result<usize> {
+        Ok(match self.resolve(model)? {
+            Some(b) => b,
+            None => (0..model.bins().count())
+                .rev()
+                .max_by_key(|&b| model.observed_count(b))
+                .unwrap_or(0),
+        })
+    }
+
+    /// The chosen bin, or `None` when neither flag is given.
+    pub fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
+        let n = model.bins().count();
+        match (&self.time, self.bin) {
+            (Some(t), _) => Ok(Some(model.bin_of(parse_time_of_day(t)?))),
+            (None, Some(k)) if k < n => Ok(Some(k)),
+            (None, Some(k)) => bail!(
+                "--bin {k} is out of range (the model has bins 0 to {})",
+                n - 1
+            ),
+            (None, None) => Ok(None),
+        }
+    }
+}
+
+/// Map, planning space, model and the rate field of the chosen bin, with the checks shared by
+/// `plan`, `evaluate` and `trials`.
+pub struct World {
+    /// The map.
+    pub map: LoadedMap,
+    /// Its planning space.
+    pub space: PlanningSpace,
+    /// The model.
+    pub model: PeopleModel,
+    /// The chosen bin.
+    pub bin: usize,
+    /// The chosen bin's rates: the found-person layer or the occurrence rates
+    /// (`[planner] rates`).
+    pub rates: PlanRates,
+}
+
+impl World {
+    /// Loads everything.
+    pub fn load(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
+        let loaded = load_map(map)?;
+        let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
+        let model_path = model;
+        let (model, _) = read_model(model_path)?;
+        let bin = when.resolve_or_busiest(&model)?;
+        let rates = PlanRates::of(&model, bin, config.planner.rates)
+            .with_context(|| format!("{}", model_path.display()))?;
+        Ok(Self {
+            map: loaded,
+            space,
+            model,
+            bin,
+            rates,
+        })
+    }
+
+    /// Observed mask of the chosen bin (for pictures): of the layer planned on.
+    pub fn observed(&self) -> Vec<bool> {
+        match (&self.rates, self.model.found()) {
+            (PlanRates::Found(_), Some(layer)) => (0..self.model.cell_count())
+                .map(|c| layer.wait(c, self.bin).observed)
+                .collect(),
+            _ => (0..self.model.cell_count())
+                .map(|c| self.model.is_observed(c, self.bin))
+                .collect(),
+        }
+    }
+}
