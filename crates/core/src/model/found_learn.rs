@@ -31,9 +31,8 @@ use rayon::prelude::*;
 use super::PeopleModel;
 use super::field::for_each_disc_row;
 use super::found::{FoundLayer, FoundParams, HEADINGS, heading_vector};
-use super::learn::{
-    LearnError, LearnParams, Pose, PoseCursor, TrackPoint, check_mask, check_poses,
-};
+use super::learn::{PoseCursor, check_mask, check_poses};
+use super::learn_input::{LearnError, LearnParams, Pose, TrackPoint};
 use crate::grid::{GridGeometry, Point};
 use crate::sight::Sightlines;
 

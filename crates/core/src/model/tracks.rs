@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::learn::{LearnError, LearnParams, TrackPoint};
+use super::learn_input::{LearnError, LearnParams, TrackPoint};
 use crate::grid::Point;
 
 /// Slack for the time and distance comparisons of the filters, so that a track sampled every
