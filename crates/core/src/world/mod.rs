@@ -47,6 +47,7 @@ mod rates;
 mod rng;
 mod scenario;
 mod truth;
+mod truth_rates;
 
 use thiserror::Error;
 
@@ -59,11 +60,12 @@ pub use building::{
 pub use demo::{Demo, DemoLearnError, DemoParams, DemoStage, MAX_DAYS, generate_demo};
 pub use patrol::{DayLog, Patrol, PatrolParams, PerceptionParams};
 pub use people::{PathCache, Person, StayInfo, TruthSampler};
-pub use rates::{RateParams, TruthRates};
+pub use rates::RateParams;
 pub use truth::{
     Area, AreaKind, DAY_S, Dwell, Endpoint, EndpointKind, Flow, MAX_PERSONS_PER_DAY, ProfilePoint,
     Stay, TRUTH_SCHEMA, TimeConvention, Truth, Walking, Weighted,
 };
+pub use truth_rates::TruthRates;
 
 /// Errors of the demo world.
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -20,7 +20,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::WorldError;
-use super::rates::TruthRates;
+use super::truth_rates::TruthRates;
 
 /// The `schema` value of a truth file.
 pub const TRUTH_SCHEMA: &str = "person-search/truth/1";
