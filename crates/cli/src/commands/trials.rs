@@ -73,7 +73,7 @@ pub struct TrialsArgs {
     /// Seed of the start times, plans, people and navigation failures.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Strategies, comma-separated (default: all seven).
+    /// Strategies, comma-separated (default: all eight).
     #[arg(long, value_delimiter = ',')]
     pub strategies: Option<Vec<String>>,
     /// Start the runs within this time bin (and plan for it); default: start times spread over
