@@ -1,5 +1,5 @@
-//! The simulated field trials of the paper's Table I on the demo world: 100 runs × all seven
-//! strategies × the two help locations `stor` and `cafe` (1,400 runs: online planning, both
+//! The simulated field trials of the paper's Table I on the demo world: 100 runs × all eight
+//! strategies × the two help locations `stor` and `cafe` (1,600 runs: online planning, both
 //! analyses of every plan, and the simulated execution among the truth's people), on rayon's
 //! global pool (all cores), with the model learned from two patrol days as `learn` would.
 //!
@@ -62,7 +62,7 @@ fn main() {
     divan::main();
 }
 
-/// 1,400 runs: 100 per strategy and help location.
+/// 1,600 runs: 100 per strategy and help location.
 #[divan::bench(sample_count = 3)]
 fn table_i_100_runs(bencher: divan::Bencher) {
     let w = &*WORLD;
@@ -82,7 +82,7 @@ fn table_i_100_runs(bencher: divan::Bencher) {
     };
     bencher.bench_local(|| {
         let trials = run_trials(&inputs, &params, &|_, _| {}).unwrap();
-        assert_eq!(trials.records.len(), 1400);
+        assert_eq!(trials.records.len(), 100 * Strategy::ALL.len() * 2);
         let rows = summarize(&trials, &Strategy::ALL);
         // Someone is found from both places, and never while waiting by `nw`.
         for p in 0..2 {
