@@ -396,3 +396,97 @@ fn quick_demo_digest() {
          and say so in the commit message."
     );
 }
+
+#[test]
+fn demo_passes_its_layer_and_objective_flags_to_every_stage_and_refuses_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    // Bad values fail before anything is generated or written.
+    for (args, parts) in [
+        (
+            &["--rates", "bogus"][..],
+            &["--rates", "auto, found or occurrence"][..],
+        ),
+        (
+            &["--objective", "fast"][..],
+            &["--objective", "time, p-success or deadline"][..],
+        ),
+        (&["--deadline", "900"][..], &["--deadline 900", "t_max"][..]),
+    ] {
+        let out = dir.path().join("bad");
+        let mut argv = vec!["demo", "--quick", "--out", out.to_str().unwrap()];
+        argv.extend_from_slice(args);
+        let r = run(&argv);
+        crate::util::assert_clean_failure(&r, parts);
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+    // The occurrence layer and the p-success objective reach the plans and the trials.
+    let out = dir.path().join("demo");
+    let r = run(&[
+        "demo",
+        "--quick",
+        "--rates",
+        "occurrence",
+        "--objective",
+        "deadline",
+        "--deadline",
+        "120",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    for place in ["stor", "cafe"] {
+        let plan = json(&out.join(format!("plans/{place}/psbt-opt/plan.json")));
+        assert_eq!(plan["parameters"]["rates"], "occurrence");
+        assert_eq!(plan["optimiser"]["objective"], "deadline");
+        assert_eq!(plan["optimiser"]["deadline"], 120.0);
+    }
+    // The trials got the same flags: `trials` run by hand with them on the demo's files
+    // writes the same runs.csv (and without them, another one).
+    let p = |f: &str| out.join(f).to_str().unwrap().to_string();
+    let trials = |extra: &[&str], to: &str| {
+        let mut argv: Vec<String> = [
+            "trials",
+            "--map",
+            &p("world/map.yaml"),
+            "--model",
+            &p("model/model_day.json"),
+            "--truth",
+            &p("world/truth.json"),
+            "--places",
+            &p("world/places.json"),
+            "--at",
+            "stor",
+            "--at",
+            "cafe",
+            "--hours",
+            "08:00-18:00",
+            "--runs",
+            "20",
+            "--seed",
+            "1",
+            "--out",
+            to,
+        ]
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+        argv.extend(extra.iter().map(ToString::to_string));
+        let args: Vec<&str> = argv.iter().map(String::as_str).collect();
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{r:?}");
+        std::fs::read_to_string(Path::new(to).join("runs.csv")).unwrap()
+    };
+    let demo_runs = std::fs::read_to_string(out.join("trials/runs.csv")).unwrap();
+    let same = dir.path().join("same");
+    let flags = [
+        "--rates",
+        "occurrence",
+        "--objective",
+        "deadline",
+        "--deadline",
+        "120",
+    ];
+    assert_eq!(trials(&flags, same.to_str().unwrap()), demo_runs);
+    let default = dir.path().join("default");
+    assert_ne!(trials(&[], default.to_str().unwrap()), demo_runs);
+}

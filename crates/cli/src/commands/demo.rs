@@ -39,6 +39,7 @@ use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
 use serde::Serialize;
 
 use crate::output::json_text;
+use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag};
 use crate::shared::evaluation_files::render as render_evaluation;
 use crate::shared::plan_files::PlanFiles;
 use crate::shared::world::World;
@@ -56,6 +57,13 @@ pub struct DemoArgs {
     /// Seed of the world, the plans, the evaluation and the trials.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Which layer of the model to plan on: auto (the found-person layer), found, occurrence
+    /// (the paper's rates), for the plans, the evaluation and the trials.
+    #[arg(long)]
+    pub rates: Option<String>,
+    /// psbt-opt's objective and deadline.
+    #[command(flatten)]
+    pub objective: ObjectiveArgs,
 }
 
 /// The help locations the demo plans, evaluates and tries from.
@@ -159,6 +167,10 @@ impl Stage {
 
 /// Runs `demo`.
 pub fn run(a: &DemoArgs) -> Result<()> {
+    // The flags are checked before anything is generated or written.
+    let mut config = Config::default();
+    apply_rates_flag(&mut config, a.rates.as_deref())?;
+    apply_objective_flags(&mut config, &a.objective)?;
     let sizes = if a.quick {
         Sizes {
             days: 1,
@@ -197,7 +209,6 @@ pub fn run(a: &DemoArgs) -> Result<()> {
 
     // 2. Models.
     stage.start("learning the people models");
-    let config = Config::default();
     let map = load_map(&files.map)?;
     let poses: Vec<_> = demo.poses().copied().collect();
     let tracks: Vec<_> = demo.tracks().copied().collect();
@@ -353,8 +364,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
 
     // 5. Trials.
     stage.start("running the simulated field trials");
-    let (trials_html, trial_rows, (calibration_html, calibration)) =
-        trials_section(out, sizes, a.seed)?;
+    let (trials_html, trial_rows, (calibration_html, calibration)) = trials_section(out, sizes, a)?;
 
     // 6. The page.
     stage.start("writing the report");
@@ -497,7 +507,7 @@ fn tree_text(plan: &Plan) -> String {
 fn trials_section(
     out: &Path,
     sizes: Sizes,
-    seed: u64,
+    demo: &DemoArgs,
 ) -> Result<(String, Vec<TrialRow>, (String, CalibrationFacts))> {
     #[derive(clap::Parser)]
     struct Cli {
@@ -506,8 +516,8 @@ fn trials_section(
     }
     let path = |p: &str| out.join(p).display().to_string();
     let runs = sizes.runs.to_string();
-    let seed = seed.to_string();
-    let argv = [
+    let seed = demo.seed.to_string();
+    let mut argv = vec![
         "trials".to_string(),
         "--map".into(),
         path("world/map.yaml"),
@@ -530,6 +540,18 @@ fn trials_section(
         "--out".into(),
         path("trials"),
     ];
+    // The demo's own flags, passed on as they were given.
+    let passed = [
+        ("--rates", demo.rates.clone()),
+        ("--objective", demo.objective.objective.clone()),
+        ("--deadline", demo.objective.deadline.map(|d| d.to_string())),
+    ];
+    for (flag, value) in passed {
+        if let Some(v) = value {
+            argv.push(flag.into());
+            argv.push(v);
+        }
+    }
     let args = <Cli as clap::Parser>::try_parse_from(argv)
         .context("the demo's trials arguments")?
         .a;
