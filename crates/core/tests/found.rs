@@ -33,6 +33,22 @@ const STAY: f64 = 40.0;
 const WALK_RATE: f64 = 1.0 / 15.0;
 const SPAN: f64 = 18_000.0;
 
+/// One stayer arriving at `t`: `STAY` seconds at 5 Hz at a point within 0.5 m of (5.5, 6.5)
+/// (two draws of `rng`).
+fn push_stay(out: &mut Vec<TrackPoint>, rng: &mut ChaCha8Rng, track: u64, t: f64) {
+    let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+    let mut s = (t * 5.0).ceil() / 5.0;
+    while s <= t + STAY {
+        out.push(TrackPoint {
+            t: s,
+            track,
+            x: 5.5 + dx,
+            y: 6.5 + dy,
+        });
+        s += 0.2;
+    }
+}
+
 fn tracks(seed: u64) -> Vec<TrackPoint> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::new();
@@ -41,17 +57,7 @@ fn tracks(seed: u64) -> Vec<TrackPoint> {
     let mut t = exp(&mut rng, STAY_RATE);
     while t < SPAN - STAY {
         id += 1;
-        let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
-        let mut s = (t * 5.0).ceil() / 5.0;
-        while s <= t + STAY {
-            out.push(TrackPoint {
-                t: s,
-                track: id,
-                x: 5.5 + dx,
-                y: 6.5 + dy,
-            });
-            s += 0.2;
-        }
+        push_stay(&mut out, &mut rng, id, t);
         t += exp(&mut rng, STAY_RATE);
     }
     let mut t = exp(&mut rng, WALK_RATE);
@@ -210,17 +216,7 @@ fn stayers(seed: u64, bursty: bool) -> Vec<TrackPoint> {
     while t < SPAN - STAY {
         if !bursty || t % 1800.0 < 600.0 {
             id += 1;
-            let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
-            let mut s = (t * 5.0).ceil() / 5.0;
-            while s <= t + STAY {
-                out.push(TrackPoint {
-                    t: s,
-                    track: id,
-                    x: 5.5 + dx,
-                    y: 6.5 + dy,
-                });
-                s += 0.2;
-            }
+            push_stay(&mut out, &mut rng, id, t);
         }
         t += exp(&mut rng);
     }

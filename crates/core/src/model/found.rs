@@ -215,17 +215,9 @@ fn fit_prior(pairs: &[(f64, f64)], alpha0: f64, beta0: f64) -> (f64, f64) {
         return (alpha0, beta0.max(alpha0 / pooled));
     }
     let m = sn / se;
-    let (mut num, mut den) = (0.0, 0.0);
-    for &(n, e) in pairs {
-        num += (n - m * e).powi(2) - n;
-        den += (m * e).powi(2);
-    }
-    let inv = if den > 0.0 { (num / den).max(0.0) } else { 0.0 };
-    let a = if inv > 0.0 {
-        (1.0 / inv).clamp(0.05, 1000.0)
-    } else {
-        1000.0
-    };
+    // The same moments as a local prior's, around the one pooled mean m (known: v = 0).
+    let around: Vec<(f64, f64, f64, f64)> = pairs.iter().map(|&(n, e)| (n, e, m, 0.0)).collect();
+    let a = fit_local_shape(&around).unwrap_or(1000.0);
     (a, a / m)
 }
 
