@@ -84,6 +84,11 @@ fn learned() -> (PeopleModel, PeopleModel) {
 }
 
 fn learn_from(tr: &[TrackPoint]) -> (PeopleModel, PeopleModel) {
+    learn_over(tr, SPAN)
+}
+
+/// [`learn_from`] over a log of `span` seconds.
+fn learn_over(tr: &[TrackPoint], span: f64) -> (PeopleModel, PeopleModel) {
     let grid = hall();
     let params = ModelParams {
         bin_length: 86_400.0,
@@ -92,7 +97,7 @@ fn learn_from(tr: &[TrackPoint]) -> (PeopleModel, PeopleModel) {
     let mut plain = PeopleModel::over_map(&grid, &params).unwrap();
     let free = free_cells(&grid, plain.geometry());
     let learn = LearnParams::default();
-    learn_static(&mut plain, &free, tr, Some((0.0, SPAN)), &learn).unwrap();
+    learn_static(&mut plain, &free, tr, Some((0.0, span)), &learn).unwrap();
     let mut with = plain.clone();
     let found = FoundParams {
         join_gap: 0.0,
@@ -104,7 +109,7 @@ fn learn_from(tr: &[TrackPoint]) -> (PeopleModel, PeopleModel) {
         &sight,
         &free,
         tr,
-        Some((0.0, SPAN)),
+        Some((0.0, span)),
         &learn,
         &found,
     )
@@ -334,4 +339,93 @@ fn an_unobserved_place_expects_nobody() {
     let w = WaitAction::found(0, Point::new(1.5, 0.5), &f, &p, 0.0);
     assert_eq!((w.mu_w, w.timeout), (0.0, p.t_max));
     assert_eq!(w.tuple(&p).p_success, 0.0);
+}
+
+/// Poisson draw of mean `m` (inversion; `m` is small here).
+fn poisson(rng: &mut ChaCha8Rng, m: f64) -> f64 {
+    let (mut k, mut p, mut cum) = (0.0, (-m).exp(), (-m).exp());
+    let u = rng.random::<f64>();
+    while u > cum && k < 1000.0 {
+        k += 1.0;
+        p *= m / k;
+        cum += p;
+    }
+    k
+}
+
+#[test]
+fn local_prior_shapes_are_cross_fitted_because_neighbours_count_the_same_people() {
+    // A 30 m × 30 m grid of 1 m cells; people appear at every cell's centre at a rate of its
+    // own (exponential, mean 1/500 s), and each one is counted by every cell whose disc (r = 2
+    // m) holds that centre, as the virtual observers count a person seen from neighbouring
+    // cells. Each half of the log watches every cell for 400 s. The truth: a cell's rate λ_c
+    // lies around its neighbours' mean μ_c with 1/a = Σ(λ_c − μ_c)² / Σ μ_c².
+    let g = GridGeometry::new(30, 30, 1.0, [0.0; 3]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let source: Vec<f64> = (0..g.len())
+        .map(|_| -(1.0 - rng.random::<f64>()).ln() / 500.0)
+        .collect();
+    let r = FoundParams::default().detection_radius;
+    let disc = |c: usize| -> Vec<usize> {
+        let p = g.index_centre(c);
+        (0..g.len())
+            .filter(|&j| g.index_centre(j).distance_sq(p) <= r * r + 1e-9)
+            .collect()
+    };
+    let discs: Vec<Vec<usize>> = (0..g.len()).map(disc).collect();
+    let truth: Vec<f64> = discs
+        .iter()
+        .map(|d| d.iter().map(|&j| source[j]).sum())
+        .collect();
+    let (mut num, mut den) = (0.0, 0.0);
+    for (c, d) in discs.iter().enumerate() {
+        let others: Vec<f64> = d.iter().filter(|&&j| j != c).map(|&j| truth[j]).collect();
+        let mu = others.iter().sum::<f64>() / others.len() as f64;
+        num += (truth[c] - mu).powi(2);
+        den += mu * mu;
+    }
+    let a_true = den / num;
+    let params = FoundParams::default();
+    let exposure = 400.0;
+    let half = |rng: &mut ChaCha8Rng| {
+        let events: Vec<f64> = source.iter().map(|&s| poisson(rng, s * exposure)).collect();
+        let counts: Vec<FoundCounts> = discs
+            .iter()
+            .map(|d| FoundCounts {
+                wait_n: d.iter().map(|&j| events[j]).sum(),
+                wait_exposure: exposure,
+                ..FoundCounts::default()
+            })
+            .collect();
+        counts
+    };
+    let layer_of = |counts: Vec<FoundCounts>| {
+        let mut l =
+            FoundLayer::from_counts(params, g.len(), 1, counts, vec![0.0], vec![0.0]).unwrap();
+        l.localize(&g);
+        l
+    };
+    let (a, b) = (half(&mut rng), half(&mut rng));
+    let whole: Vec<FoundCounts> = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| FoundCounts {
+            wait_n: x.wait_n + y.wait_n,
+            wait_exposure: x.wait_exposure + y.wait_exposure,
+            ..FoundCounts::default()
+        })
+        .collect();
+    let mut layer = layer_of(whole);
+    // Fitted to the same counts: clamped at the top (the neighbourhood taken as certain).
+    let self_fit = layer.wait(0, 0).alpha - layer.at(0, 0).wait_n;
+    layer.cross_fit_local_shapes(&[layer_of(a), layer_of(b)]);
+    let cross = layer.learned_local_shapes().unwrap()[0].0;
+    assert!(
+        self_fit > 100.0,
+        "self-fitted shape {self_fit} (truth {a_true})"
+    );
+    assert!(
+        cross > a_true / 2.0 && cross < a_true * 2.0,
+        "cross-fitted shape {cross}, truth {a_true}"
+    );
 }

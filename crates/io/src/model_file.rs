@@ -29,7 +29,9 @@
 //!   there, seconds of exposure) and `search_n`, `search_exposure` (per bin, eight arrays of
 //!   cells, one per heading 0°, 45°, …, 315° in the grid frame: finds and seconds of exposure),
 //!   and `wait_dispersion`, `search_dispersion` (one number per bin: how much the arrival
-//!   rates and search hazards vary over time).
+//!   rates and search hazards vary over time); optionally `local_shapes` (one `[wait, search]`
+//!   pair per bin: the local priors' shapes as the learner cross-fitted them between two halves
+//!   of the log; without it, as older files, the shapes are fitted to the counts at load).
 //!
 //! Numbers are written in the shortest form that reads back to the same `f64` (whole numbers
 //! without a fraction), so write → read gives identical values and the bytes are deterministic.
@@ -160,6 +162,8 @@ struct RawFound {
     search_exposure: Vec<Vec<Vec<f64>>>,
     wait_dispersion: Vec<f64>,
     search_dispersion: Vec<f64>,
+    #[serde(default)]
+    local_shapes: Option<Vec<[f64; 2]>>,
 }
 
 /// Appends the shortest round-trip form of `v` (whole numbers without `.0`).
@@ -335,6 +339,14 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
     push_array(s, layer.dispersion());
     s.push_str(",\n    \"search_dispersion\": ");
     push_array(s, layer.search_dispersion());
+    if let Some(shapes) = layer.learned_local_shapes() {
+        s.push_str(",\n    \"local_shapes\": [");
+        for (b, &(w, x)) in shapes.iter().enumerate() {
+            s.push_str(if b > 0 { ", " } else { "" });
+            push_array(s, &[w, x]);
+        }
+        s.push(']');
+    }
     s.push_str("\n  }");
 }
 
@@ -349,7 +361,7 @@ fn parse_found(
         raw,
         "found",
         "{params, wait_n, wait_present, wait_exposure, search_n, search_exposure, \
-         wait_dispersion, search_dispersion}",
+         wait_dispersion, search_dispersion[, local_shapes]}",
         err,
     )?;
     f.params.validate().map_err(|e| {
@@ -426,7 +438,7 @@ fn parse_found(
         bins,
         "values",
     )?;
-    FoundLayer::from_counts(
+    let mut layer = FoundLayer::from_counts(
         f.params,
         cells,
         bins,
@@ -445,7 +457,19 @@ fn parse_found(
             _ => "found".to_string(),
         };
         err(&field, e.to_string())
-    })
+    })?;
+    if let Some(shapes) = f.local_shapes {
+        layer
+            .set_local_shapes(shapes.iter().map(|&[w, s]| (w, s)).collect())
+            .map_err(|e| {
+                let field = match &e {
+                    ModelError::BadValue { bin, .. } => format!("found.local_shapes[{bin}]"),
+                    _ => "found.local_shapes".to_string(),
+                };
+                err(&field, e.to_string())
+            })?;
+    }
+    Ok(layer)
 }
 
 /// Writes a model file atomically.

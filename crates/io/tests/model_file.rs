@@ -187,6 +187,59 @@ fn the_found_layer_round_trips_and_is_checked() {
 }
 
 #[test]
+fn learned_local_shapes_round_trip_and_files_without_them_still_load() {
+    let plain = found_model();
+    let mut m = plain.clone();
+    let mut layer = m.found().unwrap().clone();
+    layer
+        .set_local_shapes(vec![
+            (2.5, 0.75),
+            (1000.0, 0.05),
+            (1.0 / 3.0, 7.0),
+            (30.0, 3.0),
+        ])
+        .unwrap();
+    m.set_found(layer).unwrap();
+    assert_ne!(m, plain, "the shapes change the priors");
+    let text = model_json(&m, &meta());
+    assert!(
+        text.contains("\"local_shapes\": [[2.5,0.75], [1000,0.05]"),
+        "{text}"
+    );
+    let (back, _) = parse_model(Path::new("s.json"), &text).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(model_json(&back, &meta()), text, "byte-identical rewrite");
+    // Without the key (older files), the shapes are fitted at load: the layer as before.
+    let old = model_json(&plain, &meta());
+    assert!(!old.contains("local_shapes"));
+    assert_eq!(parse_model(Path::new("o.json"), &old).unwrap().0, plain);
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for (shapes, pieces) in [
+        (
+            serde_json::json!([[1, 1]]),
+            vec!["s.json", "found.local_shapes", "4"],
+        ),
+        (
+            serde_json::json!([[1, 1], [1, 1], [0, 1], [1, 1]]),
+            vec!["s.json", "found.local_shapes[2]", "[0.05, 1000]"],
+        ),
+        (
+            serde_json::json!([[1, 1], [1, 1], [1, 1], [1, 2000]]),
+            vec!["s.json", "found.local_shapes[3]", "[0.05, 1000]"],
+        ),
+    ] {
+        let mut v = value.clone();
+        v["found"]["local_shapes"] = shapes;
+        let msg = parse_model(Path::new("s.json"), &serde_json::to_string(&v).unwrap())
+            .unwrap_err()
+            .to_string();
+        for p in pieces {
+            assert!(msg.contains(p), "{msg:?} lacks {p:?}");
+        }
+    }
+}
+
+#[test]
 fn corrupt_files_are_refused_naming_the_field() {
     let good = model_json(&awkward_model(), &meta());
     let value: serde_json::Value = serde_json::from_str(&good).unwrap();

@@ -178,6 +178,10 @@ pub struct FoundLayer {
     /// Per bin: the shapes (wait, search) of the local priors ([`fit_local_shape`]; derived,
     /// empty before [`Self::localize`]).
     local_shapes: Vec<(f64, f64)>,
+    /// Per bin: local prior shapes the learner cross-fitted between two halves of the log
+    /// ([`Self::cross_fit_local_shapes`]); when set, [`Self::localize`] uses them instead of
+    /// fitting the shapes to this layer's own counts.
+    learned_shapes: Option<Vec<(f64, f64)>>,
 }
 
 /// The prior mean rates of one (cell, bin) from its neighbours (see [`FoundLayer::localize`]).
@@ -264,6 +268,7 @@ impl FoundLayer {
             neighbours: Vec::new(),
             local: Vec::new(),
             local_shapes: Vec::new(),
+            learned_shapes: None,
         };
         layer.fit_priors();
         Ok(layer)
@@ -406,7 +411,103 @@ impl FoundLayer {
             ));
         }
         self.local = local;
-        self.local_shapes = shapes;
+        self.local_shapes = match &self.learned_shapes {
+            Some(learned) => learned.clone(),
+            None => shapes,
+        };
+    }
+
+    /// The local prior shapes per bin, (wait, search), when the learner cross-fitted them
+    /// ([`Self::cross_fit_local_shapes`]); `None` when they are fitted to this layer's counts.
+    pub fn learned_local_shapes(&self) -> Option<&[(f64, f64)]> {
+        self.learned_shapes.as_deref()
+    }
+
+    /// Sets the local prior shapes per bin, (wait, search), as the learner cross-fitted them
+    /// (a model file stores them), and refits the local priors.
+    ///
+    /// # Errors
+    /// A list of the wrong length, or a shape that is not finite in [0.05, 1000].
+    pub fn set_local_shapes(&mut self, shapes: Vec<(f64, f64)>) -> Result<(), ModelError> {
+        if shapes.len() != self.bins {
+            return Err(ModelError::WrongLength {
+                what: "found.local_shapes",
+                got: shapes.len(),
+                expected: self.bins,
+            });
+        }
+        if let Some((bin, &(w, s))) = shapes
+            .iter()
+            .enumerate()
+            .find(|(_, (w, s))| ![*w, *s].iter().all(|x| (0.05..=1000.0).contains(x)))
+        {
+            return Err(ModelError::BadValue {
+                what: "found.local_shapes",
+                cell: 0,
+                bin,
+                value: if (0.05..=1000.0).contains(&w) { s } else { w },
+                expected: "a number in [0.05, 1000]",
+            });
+        }
+        self.learned_shapes = Some(shapes);
+        self.fit_local();
+        Ok(())
+    }
+
+    /// Fits the local prior shapes by cross-fitting between two halves of the log (`halves`:
+    /// the same counts split by alternating blocks of time, each localized with the same grid
+    /// as `self`), then uses them ([`Self::set_local_shapes`]).
+    ///
+    /// The moment estimator of the local shape (`docs/found-model.md`, "Priors") compares a
+    /// cell's count with its neighbourhood's mean rate. Neighbours within r watch overlapping
+    /// discs, so on one log they count the same people as the cell: the count and the mean
+    /// move together, the residual is smaller than Poisson noise alone, and the shape comes
+    /// out at its upper clamp (the neighbours' mean is then taken as certain for the cell,
+    /// however much the cell's own counts disagree). Taking the count from one half and the
+    /// neighbourhood's mean from the other makes the two independent (different people), and
+    /// the mean's variance is taken from how the halves' means differ, so the residual spread
+    /// beyond noise is the cells' true spread around their neighbourhoods. Where the halves
+    /// have too few cells to fit, the shape fitted to the whole layer's counts stays. `self`
+    /// must be localized.
+    pub fn cross_fit_local_shapes(&mut self, halves: &[FoundLayer; 2]) {
+        if self.local.is_empty() || halves.iter().any(|h| h.local.is_empty()) {
+            return;
+        }
+        let cells = self.cells;
+        let shapes = (0..self.bins)
+            .map(|b| {
+                let (mut wait, mut search) = (Vec::new(), Vec::new());
+                for (x, y) in [(0, 1), (1, 0)] {
+                    let (hx, hy) = (&halves[x], &halves[y]);
+                    let p = hx.params;
+                    for c in 0..cells {
+                        let n = hx.at(c, b);
+                        let (l, own) = (&hy.local[b * cells + c], &hx.local[b * cells + c]);
+                        // The neighbourhood mean's variance, from how the two halves' means
+                        // differ (Poisson alone would miss that neighbours share people).
+                        let e = (n.wait_exposure - n.wait_present).max(0.0);
+                        if n.wait_exposure >= p.min_exposure && e > 0.0 && l.wait > 0.0 {
+                            let v = 0.5 * (own.wait - l.wait).powi(2);
+                            wait.push((n.wait_n, e, l.wait, v));
+                        }
+                        for d in 0..HEADINGS {
+                            let e = n.search_exposure[d];
+                            if e >= p.min_exposure && e > 0.0 && l.search[d] > 0.0 {
+                                let v = 0.5 * (own.search[d] - l.search[d]).powi(2);
+                                search.push((n.search_n[d], e, l.search[d], v));
+                            }
+                        }
+                    }
+                }
+                let own = self.local_shapes[b];
+                (
+                    fit_local_shape(&wait).unwrap_or(own.0),
+                    fit_local_shape(&search).unwrap_or(own.1),
+                )
+            })
+            .collect();
+        // Within [0.05, 1000] by construction.
+        let _ = self.set_local_shapes(shapes);
     }
 
     /// The wait prior (shape, rate) of one (cell, bin).
@@ -537,6 +638,7 @@ impl FoundLayer {
             neighbours: Vec::new(),
             local: Vec::new(),
             local_shapes: Vec::new(),
+            learned_shapes: None,
         };
         layer.finish(dispersion, search_dispersion)?;
         Ok(layer)

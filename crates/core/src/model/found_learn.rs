@@ -55,6 +55,48 @@ pub struct FoundStats {
 /// seconds: a rate is taken as constant within five minutes.
 const SPREAD_WINDOW: f64 = 300.0;
 
+/// Length of the alternating blocks of time that split the log into two halves for
+/// cross-fitting the local priors' shapes ([`FoundLayer::cross_fit_local_shapes`]), seconds:
+/// long against the few seconds a person takes from one cell's disc to a neighbour's, so the
+/// halves rarely share a person; short against a bin, so both halves see the same hours.
+const SPLIT_BLOCK: f64 = 60.0;
+
+/// The counts of the whole log and of its two halves (alternating [`SPLIT_BLOCK`]s).
+struct Tally {
+    layer: FoundLayer,
+    halves: [FoundLayer; 2],
+    /// Step length, seconds.
+    ds: f64,
+}
+
+impl Tally {
+    fn new(f: &FoundParams, cells: usize, bins: usize, ds: f64) -> Result<Self, LearnError> {
+        let half = FoundParams {
+            min_exposure: f.min_exposure / 2.0,
+            ..*f
+        };
+        let new = |p: &FoundParams| FoundLayer::new(*p, cells, bins).map_err(LearnError::Param);
+        Ok(Self {
+            layer: new(f)?,
+            halves: [new(&half)?, new(&half)?],
+            ds,
+        })
+    }
+
+    /// Applies `add` to the counts of (cell, bin) for step `k`, in the whole and in its half.
+    fn add(
+        &mut self,
+        cell: usize,
+        bin: usize,
+        k: i64,
+        add: impl Fn(&mut super::found::FoundCounts),
+    ) {
+        add(self.layer.at_mut(cell, bin));
+        let half = ((k as f64 * self.ds / SPLIT_BLOCK).floor() as i64).rem_euclid(2) as usize;
+        add(self.halves[half].at_mut(cell, bin));
+    }
+}
+
 /// Watched step intervals `[a, b]` (inclusive, absolute step indices) of every model cell.
 type Watches = Vec<Vec<(i64, i64)>>;
 
@@ -385,8 +427,8 @@ fn count(
     let g = *s.model.geometry();
     let bins = *s.model.bins();
     let (f, l) = (s.found, s.learn);
-    let mut layer = FoundLayer::new(*f, g.len(), bins.count()).map_err(LearnError::Param)?;
     let ds = l.step;
+    let mut tally = Tally::new(f, g.len(), bins.count(), ds)?;
     let tau = f.confirm_time;
     let r = f.detection_radius;
     let r2 = r * r;
@@ -482,7 +524,7 @@ fn count(
         for &(wa, wb) in &watches[c] {
             let (lo, hi) = (wa as f64 * ds + f.lead + tau, (wb + 1) as f64 * ds);
             add_span(lo, hi, ds, |k, secs| {
-                layer.at_mut(c, bin_of_step(k)).wait_exposure += secs;
+                tally.add(c, bin_of_step(k), k, |x| x.wait_exposure += secs);
             });
             // Pieces of at most `SPREAD_WINDOW` seconds, for the spread over time.
             let pieces = ((hi - lo) / SPREAD_WINDOW).ceil().max(1.0) as usize;
@@ -492,10 +534,11 @@ fn count(
                     continue;
                 }
                 add_span(a.max(lo), b.min(hi), ds, |k, secs| {
-                    layer.at_mut(c, bin_of_step(k)).wait_present += secs;
+                    tally.add(c, bin_of_step(k), k, |x| x.wait_present += secs);
                 });
                 if entered && a > lo && a <= hi {
-                    layer.at_mut(c, bin_of_step(step_of(a))).wait_n += 1.0;
+                    let k = step_of(a);
+                    tally.add(c, bin_of_step(k), k, |x| x.wait_n += 1.0);
                 }
             }
             if hi > lo {
@@ -554,7 +597,7 @@ fn count(
             let list = acc.unwrap_or_default();
             for &(a, b) in &list {
                 for k in a..=b {
-                    layer.at_mut(c, bin_of_step(k)).search_exposure[d] += 2.0 * h;
+                    tally.add(c, bin_of_step(k), k, |x| x.search_exposure[d] += 2.0 * h);
                 }
             }
             usable[c * HEADINGS + d] = list;
@@ -638,10 +681,15 @@ fn count(
     let mut finds: Vec<(i64, usize, usize, usize)> = finds.into_iter().flatten().collect();
     finds.sort_unstable();
     finds.dedup();
-    for (_, c, b, d) in finds {
-        layer.at_mut(c, b).search_n[d] += 1.0;
+    for (k, c, b, d) in finds {
+        tally.add(c, b, k, |x| x.search_n[d] += 1.0);
         stats.search_finds += 1.0;
     }
+    let Tally {
+        mut layer,
+        mut halves,
+        ..
+    } = tally;
     for b in 0..bins.count() {
         for c in 0..g.len() {
             let x = layer.at(c, b);
@@ -650,9 +698,16 @@ fn count(
         }
     }
     let search_dispersion = dispersion.clone();
+    for half in &mut halves {
+        half.finish(dispersion.clone(), search_dispersion.clone())
+            .map_err(LearnError::Param)?;
+        half.localize(&g);
+    }
     layer
         .finish(dispersion, search_dispersion)
         .map_err(LearnError::Param)?;
+    layer.localize(&g);
+    layer.cross_fit_local_shapes(&halves);
     stats.observed_cells = (0..g.len())
         .filter(|&c| (0..bins.count()).any(|b| layer.wait(c, b).observed))
         .count();
