@@ -15,5 +15,6 @@ pub mod logs;
 pub mod map;
 pub mod model_file;
 pub mod plan_file;
+pub mod rosbag;
 pub mod trials_file;
 pub mod world;

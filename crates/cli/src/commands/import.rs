@@ -1,5 +1,5 @@
 //! `person-search import`: the public datasets → the track CSV (ETH/UCY, Edinburgh) or a model
-//! (the ATC rate grid).
+//! (the ATC rate grid); a robot's ROS bag → poses, tracks and map.
 
 use std::path::{Path, PathBuf};
 
@@ -10,9 +10,10 @@ use person_search_io::import::{
     AtcOptions, EdinburghOptions, ObsmatOptions, atc_model, read_atc_grid, read_edinburgh,
     read_obsmat,
 };
-use person_search_io::logs::write_tracks;
-use person_search_io::map::load_map;
+use person_search_io::logs::{write_poses, write_tracks};
+use person_search_io::map::{load_map, write_map};
 use person_search_io::model_file::{ModelMeta, write_model};
+use person_search_io::rosbag::{ImportOptions, import_bag};
 
 /// `person-search import ...`
 #[derive(Debug, Subcommand)]
@@ -23,6 +24,36 @@ pub enum ImportCommand {
     Edinburgh(EdinburghArgs),
     /// ATC rate grid CSV `x1,x2,t,y` (people per hour per 0.5 m cell) → DIR/model.json.
     AtcGrid(AtcGridArgs),
+    /// A robot's ROS bag (ROS 2 MCAP or sqlite3, ROS 1 `.bag`) → DIR/poses.csv, DIR/tracks.csv
+    /// and, when it holds an OccupancyGrid, DIR/map.yaml + DIR/map.pgm.
+    Rosbag(RosbagArgs),
+}
+
+/// `person-search import rosbag`
+#[derive(Debug, Args)]
+pub struct RosbagArgs {
+    /// The bag: a `.mcap`, `.db3` or `.bag` file, or a ROS 2 bag folder (with metadata.yaml).
+    pub bag: PathBuf,
+    /// Output folder (created if needed).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The nav_msgs/OccupancyGrid topic (default: found by type).
+    #[arg(long)]
+    pub map_topic: Option<String>,
+    /// The robot pose topic: PoseWithCovarianceStamped (amcl), Odometry, or /tf for poses from
+    /// tf (default: found by type, in that order).
+    #[arg(long)]
+    pub pose_topic: Option<String>,
+    /// The people topic: spencer TrackedPersons, people_msgs People or PoseArray (default:
+    /// found by type, in that order).
+    #[arg(long)]
+    pub people_topic: Option<String>,
+    /// The map frame poses and people are put in.
+    #[arg(long, default_value = "map")]
+    pub frame: String,
+    /// The robot's frame when poses come from tf (default: base_link, else base_footprint).
+    #[arg(long)]
+    pub robot_frame: Option<String>,
 }
 
 /// `person-search import eth-ucy`
@@ -131,6 +162,7 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
             );
             print_span(&points)?;
         }
+        ImportCommand::Rosbag(a) => rosbag(a)?,
         ImportCommand::AtcGrid(a) => {
             let map = load_map(&a.map)?;
             let rows = read_atc_grid(&a.input)?;
@@ -168,6 +200,64 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+fn rosbag(a: &RosbagArgs) -> Result<()> {
+    let opts = ImportOptions {
+        map_topic: a.map_topic.clone(),
+        pose_topic: a.pose_topic.clone(),
+        people_topic: a.people_topic.clone(),
+        frame: a.frame.clone(),
+        robot_frame: a.robot_frame.clone(),
+    };
+    // indicatif draws nothing when stderr is not a terminal.
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "reading the bag [{bar:40}] {percent}% ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let result = import_bag(&a.bag, &opts, &mut |done, total| {
+        if bar.length() != Some(total) {
+            bar.set_length(total);
+        }
+        bar.set_position(done);
+    });
+    bar.finish_and_clear();
+    let bag = result?;
+    crate::outln!("bag: {} ({})", a.bag.display(), bag.storage);
+    for n in &bag.notes {
+        crate::outln!("{n}");
+    }
+    for w in &bag.warnings {
+        eprintln!("warning: {}: {w}", a.bag.display());
+    }
+    let tracks = tracks_out(&a.out)?;
+    let poses = a.out.join("poses.csv");
+    write_poses(&poses, &bag.poses)?;
+    write_tracks(&tracks, &bag.tracks)?;
+    crate::outln!("wrote {}: {} poses", poses.display(), bag.poses.len());
+    let ids: std::collections::BTreeSet<u64> = bag.tracks.iter().map(|p| p.track).collect();
+    crate::outln!(
+        "wrote {}: {} points of {} tracks",
+        tracks.display(),
+        bag.tracks.len(),
+        ids.len()
+    );
+    if let Some(map) = &bag.map {
+        let yaml = write_map(&a.out, "map", map)?;
+        let g = map.geometry();
+        crate::outln!(
+            "wrote {}: {} x {} cells of {} m",
+            yaml.display(),
+            g.width(),
+            g.height(),
+            g.resolution()
+        );
+    }
+    print_span(&bag.tracks)?;
     Ok(())
 }
 
