@@ -11,6 +11,7 @@ mod map;
 mod model_commands;
 mod plan;
 mod real_maps;
+mod rosbag;
 mod trials;
 mod util;
 mod world;

@@ -4,5 +4,6 @@ mod datasets;
 mod logs;
 mod map;
 mod model_file;
+mod rosbag;
 mod util;
 mod world;
