@@ -114,7 +114,7 @@ fn header_stamps_are_kept_to_the_nanosecond() {
     use person_search_io::rosbag::seconds;
     // 1 766 029 270.123456789 s: the double nearest to it, within 1 µs.
     let t = seconds(1_766_029_270_123_456_789);
-    assert!((t - 1_766_029_270.123_456_789).abs() < 3e-7, "{t}");
+    assert!(((t - 1_766_029_270.0) - 0.123_456_789).abs() < 3e-7, "{t}");
     assert!((seconds(-1) + 1e-9).abs() < 1e-15);
     // The bags' receive times are 40 ms after the stamps: stamps, not bag times, are used.
     let got = import_ok(&dir().join("patrol.bag"));
