@@ -18,7 +18,7 @@ Bags written (each a few KB):
   stamp, frame `map`) as `spencer_tracking_msgs/TrackedPersons` on /tracked_persons (MCAP, lz4,
   bz2) or `people_msgs/People` on /people, the track id as the name (db3, uncompressed ROS 1), and `source_map.yaml` as a `nav_msgs/OccupancyGrid` on /map. Bag (receive) times are
   the header stamps plus 40 ms, so that a reader using bag times would be caught.
-- `tf_mcap/` (ROS 2, MCAP) and `tf.bag` (ROS 1): no pose topic, only tf (see `write_tf`), a
+- `tf_mcap/` (ROS 2, MCAP) and `tf.bag` (ROS 1): tf and odometry (see `write_tf`), a
   `people_msgs/People` topic /people in the laser frame, a `geometry_msgs/PoseArray` topic
   /person_poses in the base_link frame, and a `std_msgs/String` topic /chatter.
 """
@@ -328,7 +328,9 @@ def write_tf(path, kind):
     - /people (frame laser) at 5 s: person "7" at (1, 0); at 6 s one in frame camera (which has
       no transform);
     - /person_poses (PoseArray, frame base_link) at 5 s: (1, 0) and (0, 1);
-    - /chatter (std_msgs/String) at 1 s.
+    - /chatter (std_msgs/String) at 1 s;
+    - /odom (nav_msgs/Odometry, frame odom) at 0, 1, ..., 10 s: base_link at (0.5 t + 0.1, 0),
+      the same pose the tf chain gives in odom.
     """
     bag = Bag(path, kind)
     m, t = bag.m, bag.store.types
@@ -337,6 +339,7 @@ def write_tf(path, kind):
     bag.topic("/people", "people_msgs/msg/People")
     bag.topic("/person_poses", "geometry_msgs/msg/PoseArray")
     bag.topic("/chatter", "std_msgs/msg/String")
+    bag.topic("/odom", "nav_msgs/msg/Odometry")
     S = 1_000_000_000
     base = T0 * S
     TF = t["tf2_msgs/msg/TFMessage"]
@@ -356,6 +359,13 @@ def write_tf(path, kind):
         if k in (0, 10):
             transforms.insert(0, m.transform(ns, "map", "odom", 1.0, 0.2 * k, 0.0, math.pi / 20 * k))
         bag.write("/tf", ns + BAG_DELAY_NS, TF(transforms=transforms))
+        odom = t["nav_msgs/msg/Odometry"](
+            header=m.header(ns, "odom"),
+            child_frame_id="base_link",
+            pose=m.pose_cov(0.5 * k + 0.1, 0.0, 0.0),
+            twist=m.twist_cov(),
+        )
+        bag.write("/odom", ns + BAG_DELAY_NS, odom)
         if k == 1:
             bag.write("/chatter", ns, t["std_msgs/msg/String"](data="hello"))
         if k in (5, 6):

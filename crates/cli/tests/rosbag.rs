@@ -71,6 +71,8 @@ fn import_rosbag_tf_prints_choices_and_counted_warnings() {
         s(&bag("tf.bag")),
         "--out",
         s(dir.path()),
+        "--pose-topic",
+        "/tf",
     ]);
     assert_eq!(r.code, Some(0), "{r:?}");
     assert!(
@@ -127,7 +129,13 @@ fn import_rosbag_bad_inputs_fail_cleanly() {
         "--frame",
         "world",
     ]);
-    assert_clean_failure(&r, &["no transform from 'base_link' to 'world'"]);
+    assert_clean_failure(
+        &r,
+        &[
+            "no robot pose on /odom can be put in the frame 'world'",
+            "'odom' to 'world'",
+        ],
+    );
     let r = run(&["import", "rosbag", "/dev/null", "--out", s(&out)]);
     assert_clean_failure(&r, &["/dev/null"]);
     // Nothing was written by the failures.

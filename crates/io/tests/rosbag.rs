@@ -132,8 +132,19 @@ fn by_hand(s: f64) -> (f64, f64, f64) {
 
 #[test]
 fn tf_gives_map_frame_poses_and_people() {
-    for bag in ["tf_mcap", "tf.bag"] {
-        let got = import_ok(&dir().join(bag));
+    let from_tf = ImportOptions {
+        pose_topic: Some("/tf".into()),
+        ..ImportOptions::default()
+    };
+    // Poses from tf, and from /odom (chosen by itself: Odometry comes before tf) in the odom
+    // frame put in map with tf: the same numbers.
+    for (bag, opts) in [
+        ("tf_mcap", &from_tf),
+        ("tf.bag", &from_tf),
+        ("tf_mcap", &ImportOptions::default()),
+        ("tf.bag", &ImportOptions::default()),
+    ] {
+        let got = import(&dir().join(bag), opts).unwrap();
         assert_eq!(got.poses.len(), 11, "{bag}: one pose per odom stamp");
         for (k, p) in got.poses.iter().enumerate() {
             let (x, y, yaw) = by_hand(k as f64);
@@ -167,7 +178,20 @@ fn tf_gives_map_frame_poses_and_people() {
             ],
             "{bag}"
         );
-        assert!(got.notes[0].starts_with("pose topic: tf ('base_link' in 'map'"));
+        if opts.pose_topic.is_some() {
+            assert!(
+                got.notes[0]
+                    .starts_with("pose topic: tf ('base_link' in 'map' from /tf, /tf_static)"),
+                "{:?}",
+                got.notes
+            );
+        } else {
+            assert!(
+                got.notes[0].starts_with("pose topic: /odom (nav_msgs/"),
+                "{:?}",
+                got.notes
+            );
+        }
         assert!(
             got.notes[1].contains("also found /person_poses"),
             "{:?}",
@@ -329,6 +353,7 @@ fn missing_tf_links_are_named() {
         &dir().join("tf_mcap"),
         &ImportOptions {
             frame: "world".into(),
+            pose_topic: Some("/tf".into()),
             ..ImportOptions::default()
         },
     );
@@ -338,6 +363,18 @@ fn missing_tf_links_are_named() {
     );
     assert!(
         e.contains("frames in tf: base_footprint, base_link, laser, map, odom"),
+        "{e}"
+    );
+    // Odometry in 'odom' wanted in 'world'.
+    let e = error_text(
+        &dir().join("tf.bag"),
+        &ImportOptions {
+            frame: "world".into(),
+            ..ImportOptions::default()
+        },
+    );
+    assert!(
+        e.contains("no robot pose on /odom can be put in the frame 'world' (11 messages; no transform from 'odom' to 'world')"),
         "{e}"
     );
     // amcl poses in 'map' wanted in 'odom', with no tf in the bag.

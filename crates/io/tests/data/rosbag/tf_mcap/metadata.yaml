@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 10040000000
-    message_count: 16
+    message_count: 27
     path: tf_mcap.mcap
     starting_time:
       nanoseconds_since_epoch: 1766000000000000000
-  message_count: 16
+  message_count: 27
   relative_file_paths:
   - tf_mcap.mcap
   ros_distro: rosbags
@@ -59,4 +59,12 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 11
+    topic_metadata:
+      name: /odom
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: nav_msgs/msg/Odometry
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   version: 8
