@@ -7,6 +7,7 @@ mod config;
 mod demo;
 mod evaluate;
 mod hostile;
+mod import_transform;
 mod map;
 mod model_commands;
 mod plan;

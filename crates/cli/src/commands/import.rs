@@ -68,6 +68,11 @@ pub struct EthUcyArgs {
     /// (step / 0.4 s: 15 for eth, 25 for the others).
     #[arg(long)]
     pub fps: Option<f64>,
+    /// Put the tracks into a map's frame: `DX,DY[,YAW]`, the dataset frame's pose in the map
+    /// (x' = DX + cos YAW · x − sin YAW · y, y' = DY + sin YAW · x + cos YAW · y; metres,
+    /// radians).
+    #[arg(long, allow_negative_numbers = true)]
+    pub transform: Option<String>,
 }
 
 /// `person-search import edinburgh`
@@ -87,6 +92,10 @@ pub struct EdinburghArgs {
     /// Image height in pixels (y is flipped: y_m = (height − y_px) · pixel size).
     #[arg(long, default_value_t = 480.0)]
     pub image_height: f64,
+    /// Put the tracks into a map's frame: `DX,DY[,YAW]`, the dataset frame's pose in the map
+    /// (as for eth-ucy).
+    #[arg(long, allow_negative_numbers = true)]
+    pub transform: Option<String>,
 }
 
 /// `person-search import atc-grid`
@@ -118,7 +127,9 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
                 fps: a.fps,
                 ..ObsmatOptions::default()
             };
-            let (points, info) = read_obsmat(&input, &opts)?;
+            let transform = a.transform.as_deref().map(parse_transform).transpose()?;
+            let (mut points, info) = read_obsmat(&input, &opts)?;
+            apply_transform(&mut points, transform)?;
             let out = tracks_out(&a.out)?;
             write_tracks(&out, &points)?;
             crate::outln!(
@@ -142,7 +153,9 @@ pub fn run(cmd: &ImportCommand) -> Result<()> {
                 pixel_size: a.pixel_size,
                 image_height: a.image_height,
             };
-            let (points, info) = read_edinburgh(&a.input, &opts)?;
+            let transform = a.transform.as_deref().map(parse_transform).transpose()?;
+            let (mut points, info) = read_edinburgh(&a.input, &opts)?;
+            apply_transform(&mut points, transform)?;
             if let Some(n) = info.declared_tracks
                 && n != info.tracks
             {
@@ -258,6 +271,43 @@ fn rosbag(a: &RosbagArgs) -> Result<()> {
         );
     }
     print_span(&bag.tracks)?;
+    Ok(())
+}
+
+/// `--transform DX,DY[,YAW]`.
+fn parse_transform(text: &str) -> Result<[f64; 3]> {
+    let v: Vec<Option<f64>> = text
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect();
+    match v[..] {
+        [Some(dx), Some(dy)] => Ok([dx, dy, 0.0]),
+        [Some(dx), Some(dy), Some(yaw)] => Ok([dx, dy, yaw]),
+        _ => bail!(
+            "--transform: expected DX,DY or DX,DY,YAW (finite numbers: metres, metres, \
+             radians), got {text:?}"
+        ),
+    }
+}
+
+/// Moves points by the dataset frame's pose in the map (rotation about the dataset's origin,
+/// then translation), and says so.
+fn apply_transform(
+    points: &mut [person_search_core::model::TrackPoint],
+    t: Option<[f64; 3]>,
+) -> Result<()> {
+    let Some([dx, dy, yaw]) = t else {
+        return Ok(());
+    };
+    let (sn, cs) = yaw.sin_cos();
+    for p in points.iter_mut() {
+        let (x, y) = (p.x, p.y);
+        p.x = dx + cs * x - sn * y;
+        p.y = dy + sn * x + cs * y;
+    }
+    crate::outln!(
+        "transform: rotated by {yaw} rad about the dataset origin, then moved by ({dx}, {dy}) m"
+    );
     Ok(())
 }
 
