@@ -2,7 +2,7 @@
 //! scripts/make-rosbag-fixtures.py) imported, then `learn` on the output; bad bags fail with one
 //! `error:` line or a counted `warning:`.
 
-use crate::util::{assert_clean_failure, io_fixtures, run, s};
+use crate::util::{assert_clean_failure, io_fixtures, run, run_limited, s};
 
 fn bag(name: &str) -> std::path::PathBuf {
     io_fixtures().join("rosbag").join(name)
@@ -140,4 +140,72 @@ fn import_rosbag_bad_inputs_fail_cleanly() {
     assert_clean_failure(&r, &["/dev/null"]);
     // Nothing was written by the failures.
     assert!(!out.join("poses.csv").exists());
+}
+
+/// A ROS 1 record: header fields, then data.
+fn record(fields: &[(&str, &[u8])], data: &[u8]) -> Vec<u8> {
+    let mut h = Vec::new();
+    for (name, value) in fields {
+        let len = (name.len() + 1 + value.len()) as u32;
+        h.extend_from_slice(&len.to_le_bytes());
+        h.extend_from_slice(name.as_bytes());
+        h.push(b'=');
+        h.extend_from_slice(value);
+    }
+    let mut r = Vec::new();
+    r.extend_from_slice(&(h.len() as u32).to_le_bytes());
+    r.extend_from_slice(&h);
+    r.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    r.extend_from_slice(data);
+    r
+}
+
+#[test]
+fn hostile_ros1_chunks_fail_within_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cases: [(&str, &[u8], u32, &str); 4] = [
+        // lz4 and bz2 chunks claiming ~1 GiB from a few garbage bytes
+        ("lz4", b"garbage!", (1 << 30) - 1, "cannot be decompressed"),
+        ("bz2", b"garbage!", (1 << 30) - 1, "cannot be decompressed"),
+        // over the 1 GiB limit
+        ("none", b"x", u32::MAX, "over the 1 GiB limit"),
+        ("zstd", b"x", 1, "compression \"zstd\""),
+    ];
+    for (compression, data, size, message) in cases {
+        let mut bag = b"#ROSBAG V2.0\n".to_vec();
+        bag.extend(record(
+            &[("op", &[0x03]), ("index_pos", &0u64.to_le_bytes())],
+            &[b' '; 16],
+        ));
+        bag.extend(record(
+            &[
+                ("op", &[0x05]),
+                ("compression", compression.as_bytes()),
+                ("size", &size.to_le_bytes()),
+            ],
+            data,
+        ));
+        let p = dir.path().join(format!("{compression}.bag"));
+        std::fs::write(&p, &bag).unwrap();
+        let r = run_limited(&["import", "rosbag", s(&p), "--out", s(&out)], None);
+        assert_clean_failure(&r, &[&format!("{compression}.bag"), message]);
+    }
+    // A record header claiming 4 GiB in a small file.
+    let mut bag = b"#ROSBAG V2.0\n".to_vec();
+    bag.extend_from_slice(&u32::MAX.to_le_bytes());
+    bag.extend_from_slice(b"op=");
+    let p = dir.path().join("huge.bag");
+    std::fs::write(&p, &bag).unwrap();
+    let r = run_limited(&["import", "rosbag", s(&p), "--out", s(&out)], None);
+    assert_clean_failure(&r, &["huge.bag", "past the end of the file"]);
+    // An MCAP record (a header, op 0x01) claiming 2^60 bytes.
+    let mut mcap = b"\x89MCAP0\r\n".to_vec();
+    mcap.push(0x01);
+    mcap.extend_from_slice(&(1u64 << 60).to_le_bytes());
+    mcap.extend_from_slice(&[0; 32]);
+    let p = dir.path().join("huge.mcap");
+    std::fs::write(&p, &mcap).unwrap();
+    let r = run_limited(&["import", "rosbag", s(&p), "--out", s(&out)], None);
+    assert_clean_failure(&r, &["huge.mcap"]);
 }

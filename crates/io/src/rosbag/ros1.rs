@@ -182,7 +182,9 @@ fn decompress(
             "a chunk claims {size} uncompressed bytes, over the 1 GiB limit"
         )));
     }
-    let mut out = Vec::with_capacity(size as usize);
+    // The stated size is only a hint for the allocation (a corrupt one must not reserve 1 GiB
+    // for a few bytes of data): grow as the data decompresses.
+    let mut out = Vec::with_capacity((size as usize).min(data.len().saturating_mul(16)));
     let result = match compression {
         b"none" => return Ok(data.to_vec()),
         b"lz4" => lz4::Decoder::new(data).and_then(|d| d.take(size + 1).read_to_end(&mut out)),
