@@ -7,9 +7,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::{GridGeometry, Point};
 use person_search_core::model::{
-    FoundParams, FoundStats, LearnParams, LearnStats, ModelError, ModelParams, PeopleModel,
-    TrackPoint, free_cells, grid_over_tracks, learn_found_from_robot, learn_found_static,
-    learn_from_robot, learn_static,
+    FoundParams, FoundStats, LearnParams, LearnStats, LocalClock, ModelError, ModelParams,
+    PeopleModel, TrackPoint, free_cells, grid_over_tracks, learn_found_from_robot,
+    learn_found_static, learn_from_robot, learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
 use person_search_io::logs::{read_poses, read_tracks};
@@ -76,6 +76,11 @@ pub struct LearnArgs {
     /// HH:MM:SS (default 0: t is seconds since midnight or Unix time, UTC).
     #[arg(long)]
     pub start_time: Option<String>,
+    /// Time zone of the time-of-day bins: an IANA name such as Europe/Berlin; the logs' t must
+    /// then be Unix time, and each is binned by its local time of day, daylight saving included
+    /// (default: UTC).
+    #[arg(long)]
+    pub tz: Option<String>,
     /// Prior shape α0 (default: 1).
     #[arg(long)]
     pub prior_alpha: Option<f64>,
@@ -165,7 +170,29 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         };
         anyhow::anyhow!("{flag}: {e}")
     })?;
-    let tracks = read_tracks(&a.tracks)?;
+    let clock =
+        a.tz.as_deref()
+            .map(LocalClock::new)
+            .transpose()
+            .context("--tz")?;
+    if clock.is_some() && a.start_time.is_some() {
+        bail!("--tz and --start-time cannot be combined: with --tz the logs' t is Unix time");
+    }
+    let mut tracks = read_tracks(&a.tracks)?;
+    if let Some(c) = &clock {
+        let local = c
+            .localise(&[], &tracks)
+            .with_context(|| format!("{}: --tz", a.tracks.display()))?;
+        if local.dropped_points > 0 {
+            eprintln!(
+                "warning: --tz {}: {} track points in a repeated hour (end of daylight saving) \
+                 were dropped",
+                c.name(),
+                local.dropped_points
+            );
+        }
+        tracks = local.tracks;
+    }
     let map = a.map.as_deref().map(load_map).transpose()?;
     let (mut model, free) = match &map {
         Some(m) => {
@@ -182,7 +209,21 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     check_overlap(&a.tracks, &tracks, model.geometry())?;
     let mut found_stats = None;
     let (stats, observer) = if let Some(poses_path) = &a.poses {
-        let poses = read_poses(poses_path)?;
+        let mut poses = read_poses(poses_path)?;
+        if let Some(c) = &clock {
+            let local = c
+                .localise(&poses, &[])
+                .with_context(|| format!("{}: --tz", poses_path.display()))?;
+            if local.dropped_poses > 0 {
+                eprintln!(
+                    "warning: --tz {}: {} poses in a repeated hour (end of daylight saving) were \
+                     dropped",
+                    c.name(),
+                    local.dropped_poses
+                );
+            }
+            poses = local.poses;
+        }
         let bar = progress_bar("learning");
         let stats = learn_from_robot(&mut model, &free, &poses, &tracks, &learn, &mut |d, t| {
             bar.set_length(t);
@@ -251,6 +292,13 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     } else {
         let s = &stats;
         crate::outln!("wrote {}", summary.out);
+        match &clock {
+            Some(c) => crate::outln!(
+                "time:    bins by local time of day in {} (daylight saving included)",
+                c.name()
+            ),
+            None => crate::outln!("time:    bins by time of day in UTC (--tz ZONE for local time)"),
+        }
         crate::outln!(
             "grid:    {} x {} cells of {} m, {} bins of {} s",
             summary.grid[0],

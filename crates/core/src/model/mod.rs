@@ -43,6 +43,7 @@ pub mod found;
 mod found_learn;
 mod learn;
 mod learn_input;
+mod local_time;
 mod tracks;
 
 pub use field::{RateField, for_each_disc_row};
@@ -50,6 +51,7 @@ pub use found::{FoundField, FoundLayer, FoundParams};
 pub use found_learn::{FoundStats, learn_found_from_robot, learn_found_static};
 pub use learn::{LearnStats, free_cells, grid_over_tracks, learn_from_robot, learn_static};
 pub use learn_input::{LearnError, LearnParams, Pose, TrackPoint};
+pub use local_time::{LocalClock, LocalLogs, LocalTimeError};
 pub use tracks::{TrackEvent, TrackStats, track_events};
 
 use serde::{Deserialize, Serialize};
