@@ -103,7 +103,7 @@ impl ActionParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v} (expected a positive number)"))
+                Err(format!("{name} = {v:?} (expected a positive number)"))
             }
         };
         pos("detection_radius", self.detection_radius)?;
@@ -113,34 +113,34 @@ impl ActionParams {
         pos("t_max", self.t_max)?;
         if !(self.wait_margin.is_finite() && self.wait_margin >= 0.0) {
             return Err(format!(
-                "wait_margin = {} (expected a number of seconds >= 0)",
+                "wait_margin = {:?} (expected a number of seconds >= 0)",
                 self.wait_margin
             ));
         }
         let min_conf = 1.0 - (-1.0f64).exp();
         if !(self.confidence > min_conf && self.confidence < 1.0) {
             return Err(format!(
-                "confidence = {} (expected a number in ({min_conf:.4}, 1), paper §IV-A)",
+                "confidence = {:?} (expected a number in ({min_conf:.4}, 1), paper §IV-A)",
                 self.confidence
             ));
         }
         if self.speed < MIN_SPEED {
             return Err(format!(
-                "speed = {} (expected at least {MIN_SPEED} m/s)",
+                "speed = {:?} (expected at least {MIN_SPEED} m/s)",
                 self.speed
             ));
         }
         let k = self.t_max / self.dt;
         if k > MAX_STEPS as f64 {
             return Err(format!(
-                "t_max = {} with dt = {} gives {k:.3e} steps (expected at most {MAX_STEPS}: \
+                "t_max = {:?} with dt = {:?} gives {k:.3e} steps (expected at most {MAX_STEPS}: \
                  raise dt or lower t_max)",
                 self.t_max, self.dt
             ));
         }
         if self.speed * self.dt < MIN_STEP_LENGTH {
             return Err(format!(
-                "speed = {} with dt = {} moves {} m a step (expected at least {MIN_STEP_LENGTH} m, \
+                "speed = {:?} with dt = {:?} moves {:?} m a step (expected at least {MIN_STEP_LENGTH} m, \
                  which bounds the samples of a path: raise dt or speed)",
                 self.speed,
                 self.dt,
@@ -149,7 +149,7 @@ impl ActionParams {
         }
         if (k - k.round()).abs() > 1e-9 {
             return Err(format!(
-                "t_max = {} is not a multiple of dt = {}",
+                "t_max = {:?} is not a multiple of dt = {:?}",
                 self.t_max, self.dt
             ));
         }

@@ -136,11 +136,17 @@ pub enum GridError {
         /// Largest accepted side.
         max: usize,
     },
-    /// The resolution is not a positive finite number.
-    #[error("resolution {0} is invalid (expected a positive number of metres per cell)")]
+    /// The resolution is not a number of metres in [[`MIN_RESOLUTION`], [`MAX_RESOLUTION`]].
+    #[error(
+        "resolution {0:?} is invalid (expected metres per cell in [{MIN_RESOLUTION:?}, \
+         {MAX_RESOLUTION:?}])"
+    )]
     BadResolution(f64),
-    /// The origin has a non-finite component.
-    #[error("origin {0:?} is invalid (expected three finite numbers [x, y, yaw])")]
+    /// The origin has a non-finite component or lies too far out.
+    #[error(
+        "origin {0:?} is invalid (expected [x, y, yaw] with |x|, |y| <= {MAX_ORIGIN:?} m and \
+         |yaw| <= {MAX_YAW:?} rad)"
+    )]
     BadOrigin([f64; 3]),
     /// The cell vector has the wrong length.
     #[error("expected {expected} cells for the grid, got {got}")]
@@ -154,6 +160,19 @@ pub enum GridError {
 
 /// The largest side of a grid in cells (keeps every flat index inside `u32`).
 pub const MAX_GRID_SIDE: usize = 1 << 15;
+
+/// The finest grid resolution accepted, metres per cell (1 mm).
+pub const MIN_RESOLUTION: f64 = 1e-3;
+
+/// The coarsest grid resolution accepted, metres per cell.
+pub const MAX_RESOLUTION: f64 = 1e3;
+
+/// The farthest a grid's origin may lie from the frame's zero, metres (10,000 km: beyond it a
+/// cell centre loses sub-millimetre precision).
+pub const MAX_ORIGIN: f64 = 1e7;
+
+/// The largest origin yaw accepted, radians (any real angle, written unwrapped).
+pub const MAX_YAW: f64 = 1e3;
 
 /// Size, resolution and placement of a regular grid in the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -184,10 +203,11 @@ impl GridGeometry {
                 max: MAX_GRID_SIDE,
             });
         }
-        if !(resolution.is_finite() && resolution > 0.0) {
+        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&resolution) {
             return Err(GridError::BadResolution(resolution));
         }
-        if origin.iter().any(|v| !v.is_finite()) {
+        let [x, y, yaw] = origin;
+        if !(x.abs() <= MAX_ORIGIN && y.abs() <= MAX_ORIGIN && yaw.abs() <= MAX_YAW) {
             return Err(GridError::BadOrigin(origin));
         }
         Ok(Self {

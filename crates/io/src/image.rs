@@ -37,6 +37,19 @@ pub fn decode(bytes: &[u8]) -> Result<Image, String> {
     if bytes.starts_with(b"\x89PNG") {
         decode_png(bytes)
     } else if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
+        // The magic number is a whole token: `P55` or `P2x` is not a PGM.
+        if !bytes
+            .get(2)
+            .is_some_and(|b| b.is_ascii_whitespace() || *b == b'#')
+        {
+            let magic: String = String::from_utf8_lossy(&bytes[..bytes.len().min(8)])
+                .chars()
+                .take_while(|c| !c.is_whitespace())
+                .collect();
+            return Err(format!(
+                "PGM magic number {magic:?} is invalid (expected P5 or P2 followed by whitespace)"
+            ));
+        }
         decode_pgm(bytes)
     } else if bytes.is_empty() {
         Err("the file is empty".into())

@@ -177,7 +177,11 @@ pub fn read_obsmat(
                     line_error(
                         file,
                         n,
-                        format!("column {}: {field:?} is not a number", c + 1),
+                        format!(
+                            "column {}: {:?} is not a number",
+                            c + 1,
+                            crate::input::excerpt(field)
+                        ),
                     )
                 })?;
             }
@@ -491,7 +495,10 @@ pub fn read_atc_grid(file: &Path) -> Result<Vec<AtcRow>, ImportError> {
                 line_error(
                     file,
                     1,
-                    format!("unknown column `{name}` (expected x1, x2, t, y)"),
+                    format!(
+                        "unknown column `{}` (expected x1, x2, t, y)",
+                        crate::input::excerpt(name)
+                    ),
                 )
             })?;
         if col[which] != usize::MAX {
@@ -537,7 +544,10 @@ pub fn read_atc_grid(file: &Path) -> Result<Vec<AtcRow>, ImportError> {
                     line_error(
                         file,
                         n,
-                        format!("column `{name}`: {:?} is not a finite number", fields[c]),
+                        format!(
+                            "column `{name}`: {:?} is not a finite number",
+                            crate::input::excerpt(fields[c])
+                        ),
                     )
                 })
         };
@@ -572,6 +582,32 @@ pub fn read_atc_grid(file: &Path) -> Result<Vec<AtcRow>, ImportError> {
             file: file.to_path_buf(),
             what: "data rows",
         });
+    }
+    // `t` counts consecutive observed hours, and the model gets one bin per index up to the
+    // largest: a stray large index (a typo such as 99 among 0…23) would add empty hours to the
+    // period silently. An hour without rows is an unobserved bin, but most hours empty is an
+    // error.
+    let mut seen = vec![false; rows.iter().map(|r| r.hour).max().unwrap_or(0) + 1];
+    for r in &rows {
+        seen[r.hour] = true;
+    }
+    let empty = seen.iter().filter(|&&s| !s).count();
+    if 2 * empty > seen.len() {
+        let last = rows
+            .iter()
+            .max_by_key(|r| (r.hour, r.line))
+            .map_or(0, |r| r.line);
+        let largest = seen.len() - 1;
+        return Err(line_error(
+            file,
+            last,
+            format!(
+                "column `t`: hour index {largest} makes a period of {} hours, {empty} of them \
+                 without any row (expected hour indices 0, 1, 2, … of consecutive observed \
+                 hours, at most half of them empty)",
+                seen.len()
+            ),
+        ));
     }
     Ok(rows)
 }

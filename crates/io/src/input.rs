@@ -120,6 +120,20 @@ pub fn read_limited(path: &Path, kind: InputKind) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// The most characters of an input value an error message echoes.
+pub const EXCERPT_CHARS: usize = 64;
+
+/// An input value for an error message: whole when short, else its first [`EXCERPT_CHARS`]
+/// characters and how long it was (a 2 MB field is not echoed whole).
+#[must_use]
+pub fn excerpt(text: &str) -> String {
+    if text.chars().count() <= EXCERPT_CHARS {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(EXCERPT_CHARS).collect();
+    format!("{head}… ({} bytes)", text.len())
+}
+
 /// Reads a whole UTF-8 input file of the given kind (see [`read_limited`]).
 ///
 /// # Errors

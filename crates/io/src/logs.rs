@@ -149,14 +149,14 @@ fn columns(
         let Some(which) = names.iter().position(|n| *n == name) else {
             return Err(LogError::UnknownColumn {
                 file: file.to_path_buf(),
-                column: name.to_string(),
+                column: crate::input::excerpt(name),
                 expected,
             });
         };
         if index[which].is_some() {
             return Err(LogError::DuplicateColumn {
                 file: file.to_path_buf(),
-                column: name.to_string(),
+                column: crate::input::excerpt(name),
             });
         }
         index[which] = Some(k);
@@ -166,7 +166,9 @@ fn columns(
             return Err(LogError::MissingColumn {
                 file: file.to_path_buf(),
                 column: n,
-                found: header.iter().map(str::trim).collect::<Vec<_>>().join(","),
+                found: crate::input::excerpt(
+                    &header.iter().map(str::trim).collect::<Vec<_>>().join(","),
+                ),
                 expected,
             });
         }
@@ -230,7 +232,7 @@ impl<'a> Rows<'a> {
             file: self.file.to_path_buf(),
             line,
             column,
-            found: String::from_utf8_lossy(raw).into_owned(),
+            found: crate::input::excerpt(&String::from_utf8_lossy(raw)),
             expected: "a finite number",
         })
     }
@@ -244,7 +246,7 @@ impl<'a> Rows<'a> {
                 file: self.file.to_path_buf(),
                 line,
                 column,
-                found: String::from_utf8_lossy(raw).into_owned(),
+                found: crate::input::excerpt(&String::from_utf8_lossy(raw)),
                 expected: "a non-negative integer",
             })
     }

@@ -252,6 +252,12 @@ fn refuse_anchors(yaml_path: &Path, text: &str) -> Result<(), MapError> {
     }
 }
 
+/// What `resolution` must be, for messages.
+fn resolution_range() -> String {
+    use person_search_core::grid::{MAX_RESOLUTION, MIN_RESOLUTION};
+    format!("metres per pixel in [{MIN_RESOLUTION:?}, {MAX_RESOLUTION:?}]")
+}
+
 /// Reads and validates the YAML fields of a map file (without loading the image).
 ///
 /// # Errors
@@ -262,8 +268,10 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
             file: yaml_path.to_path_buf(),
             cause,
         })?;
-    refuse_anchors(yaml_path, &text)?;
-    let docs = YamlLoader::load_from_str(&text).map_err(|e| MapError::Syntax {
+    // A UTF-8 byte-order mark (some Windows editors write one) is not part of the text.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    refuse_anchors(yaml_path, text)?;
+    let docs = YamlLoader::load_from_str(text).map_err(|e| MapError::Syntax {
         file: yaml_path.to_path_buf(),
         reason: e.to_string(),
     })?;
@@ -297,14 +305,15 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
         }
     };
 
-    let resolution = f.number("resolution", "a positive number of metres per pixel")?;
-    if resolution <= 0.0 {
-        return Err(f.bad(
-            "resolution",
-            "a positive number of metres per pixel",
-            format!("{resolution}"),
-        ));
-    }
+    use person_search_core::grid::{MAX_ORIGIN, MAX_RESOLUTION, MAX_YAW, MIN_RESOLUTION};
+    let resolution = match number(f.get("resolution", "metres per pixel")?) {
+        Some(v) if (MIN_RESOLUTION..=MAX_RESOLUTION).contains(&v) => v,
+        Some(v) => return Err(f.bad("resolution", resolution_range(), format!("{v:?}"))),
+        None => {
+            let y = f.get("resolution", "metres per pixel")?;
+            return Err(f.bad("resolution", resolution_range(), describe(y)));
+        }
+    };
 
     let origin_y = f.get("origin", "a list [x, y, yaw]")?;
     let origin = match origin_y {
@@ -318,6 +327,15 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
                         format!("{} at position {}", describe(item), k + 1),
                     )
                 })?;
+            }
+            if !(o[0].abs() <= MAX_ORIGIN && o[1].abs() <= MAX_ORIGIN && o[2].abs() <= MAX_YAW) {
+                return Err(f.bad(
+                    "origin",
+                    format!(
+                        "[x, y, yaw] with |x|, |y| <= {MAX_ORIGIN:?} m and |yaw| <= {MAX_YAW:?} rad"
+                    ),
+                    format!("{o:?}"),
+                ));
             }
             o
         }

@@ -491,6 +491,10 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
         field: field.to_string(),
         reason,
     };
+    crate::json::check_unique_keys(text).map_err(|reason| ModelFileError::Syntax {
+        file: file.to_path_buf(),
+        reason,
+    })?;
     let top: std::collections::BTreeMap<String, &RawValue> =
         serde_json::from_str(text).map_err(|e| ModelFileError::Syntax {
             file: file.to_path_buf(),
@@ -585,6 +589,12 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
                 bins.count()
             ),
         ));
+    }
+    person_search_core::model::check_model_size(grid.width, grid.height, bins.count())
+        .map_err(|e| field_err("grid", e.to_string()))?;
+    if top.contains_key("found") {
+        person_search_core::model::check_found_size(grid.width, grid.height, bins.count())
+            .map_err(|e| field_err("found", e.to_string()))?;
     }
     let cells = geometry.len();
     let mut arrays = Vec::with_capacity(2);

@@ -230,6 +230,7 @@ pub fn read_truth(path: &Path) -> Result<Truth, WorldFileError> {
 /// # Errors
 /// As [`read_truth`].
 pub fn parse_truth(path: &Path, text: &str) -> Result<Truth, WorldFileError> {
+    crate::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| invalid(path, format!("not valid JSON: {e}")))?;
     match value.get("schema").and_then(serde_json::Value::as_str) {
@@ -276,6 +277,7 @@ pub fn read_places(path: &Path) -> Result<Vec<NamedPlace>, WorldFileError> {
 /// # Errors
 /// As [`read_places`].
 pub fn parse_places(path: &Path, text: &str) -> Result<Vec<NamedPlace>, WorldFileError> {
+    crate::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
     let places: Vec<NamedPlace> = serde_json::from_str(text).map_err(|e| {
         invalid(
             path,

@@ -237,7 +237,7 @@ fn malformed_inputs_give_one_clear_error() {
             name: "resolution text",
             yaml: "image: m.pgm\nresolution: fine\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
             image: Some(GOOD_PGM),
-            message: &["key `resolution`", "positive number", "\"fine\""],
+            message: &["key `resolution`", "metres per pixel in", "\"fine\""],
         },
         Bad {
             name: "negative resolution",

@@ -73,6 +73,10 @@ impl Default for LearnParams {
     }
 }
 
+/// The largest [`LearnParams::time_offset`], seconds (about 317 years: beyond it adding the
+/// offset to a log time loses the log's sub-second precision).
+pub const MAX_TIME_OFFSET: f64 = 1e10;
+
 impl LearnParams {
     /// Checks every field.
     ///
@@ -81,16 +85,16 @@ impl LearnParams {
     pub fn validate(&self) -> Result<(), LearnError> {
         let check = |name, v, positive| check_number(name, v, positive).map_err(LearnError::Param);
         check("step", self.step, true)?;
-        check("training_range", self.training_range, false)?;
+        check("training_range", self.training_range, true)?;
         check("max_pose_gap", self.max_pose_gap, false)?;
         check("min_track_duration", self.min_track_duration, false)?;
-        check("segment_distance", self.segment_distance, false)?;
+        check("segment_distance", self.segment_distance, true)?;
         check("segment_duration", self.segment_duration, true)?;
-        if !self.time_offset.is_finite() {
+        if !(0.0..=MAX_TIME_OFFSET).contains(&self.time_offset) {
             return Err(LearnError::Param(ModelError::BadParam {
                 name: "time_offset",
                 value: self.time_offset,
-                expected: "a finite number of seconds",
+                expected: "seconds in [0, 1e10]",
             }));
         }
         Ok(())

@@ -122,11 +122,11 @@ impl ModelParams {
         positive("cell_size", self.cell_size)?;
         positive("alpha0", self.alpha0)?;
         positive("beta0", self.beta0)?;
-        if self.max_variance.is_nan() || self.max_variance < 0.0 {
+        if self.max_variance.is_nan() || self.max_variance <= 0.0 {
             return Err(ModelError::BadParam {
                 name: "max_variance",
                 value: self.max_variance,
-                expected: "a number >= 0 (infinity admits every cell)",
+                expected: "a number > 0 (infinity admits every cell)",
             });
         }
         TimeBins::new(self.bin_length, self.period)?;
@@ -146,7 +146,7 @@ impl ModelParams {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
     /// A parameter is out of range.
-    #[error("parameter {name} = {value} is invalid (expected {expected})")]
+    #[error("parameter {name} = {value:?} is invalid (expected {expected})")]
     BadParam {
         /// The parameter's name.
         name: &'static str,
@@ -176,6 +176,37 @@ pub enum ModelError {
         /// cells × bins.
         expected: usize,
     },
+    /// The grid and bins are over the size budget [`MAX_MODEL_VALUES`].
+    #[error(
+        "a grid of {width} x {height} cells with {bins} time bins has {values} cell-bin values \
+         (expected at most {MAX_MODEL_VALUES} = 2^24: use larger cells or longer bins)"
+    )]
+    TooLarge {
+        /// Cells along x.
+        width: usize,
+        /// Cells along y.
+        height: usize,
+        /// Time bins.
+        bins: usize,
+        /// cells × bins (saturating).
+        values: u128,
+    },
+    /// The grid and bins are over the found layer's budget [`MAX_FOUND_VALUES`].
+    #[error(
+        "a grid of {width} x {height} cells with {bins} time bins has {values} cell-bin values \
+         (expected at most {MAX_FOUND_VALUES} = 2^22 with a found-person layer: use larger \
+         cells, longer bins or no found layer)"
+    )]
+    TooLargeFound {
+        /// Cells along x.
+        width: usize,
+        /// Cells along y.
+        height: usize,
+        /// Time bins.
+        bins: usize,
+        /// cells × bins (saturating).
+        values: u128,
+    },
     /// An α or β value is invalid.
     #[error("{what} of cell {cell} in bin {bin} is {value} (expected {expected})")]
     BadValue {
@@ -204,6 +235,49 @@ pub struct TimeBins {
 
 /// The most time bins a model may have.
 pub const MAX_BINS: usize = 1 << 20;
+
+/// The most cell-bin values (cells × bins) a model may have: 2^24, so α and β take at most
+/// 256 MiB, whatever a flag or a file asks for.
+pub const MAX_MODEL_VALUES: usize = 1 << 24;
+
+/// The most cell-bin values a model with a found-person layer may have: 2^22 (the layer keeps
+/// 19 numbers per cell and bin, so it takes at most 608 MiB).
+pub const MAX_FOUND_VALUES: usize = 1 << 22;
+
+/// Checks cells × bins against [`MAX_FOUND_VALUES`] before a found-person layer is learned or
+/// read.
+///
+/// # Errors
+/// [`ModelError::TooLargeFound`].
+pub fn check_found_size(width: usize, height: usize, bins: usize) -> Result<(), ModelError> {
+    let values = width as u128 * height as u128 * bins as u128;
+    if values > MAX_FOUND_VALUES as u128 {
+        return Err(ModelError::TooLargeFound {
+            width,
+            height,
+            bins,
+            values,
+        });
+    }
+    Ok(())
+}
+
+/// Checks cells × bins against [`MAX_MODEL_VALUES`] before anything is allocated.
+///
+/// # Errors
+/// [`ModelError::TooLarge`].
+pub fn check_model_size(width: usize, height: usize, bins: usize) -> Result<(), ModelError> {
+    let values = width as u128 * height as u128 * bins as u128;
+    if values > MAX_MODEL_VALUES as u128 {
+        return Err(ModelError::TooLarge {
+            width,
+            height,
+            bins,
+            values,
+        });
+    }
+    Ok(())
+}
 
 impl TimeBins {
     /// Bins of `bin_length` seconds within `period` seconds.
@@ -353,6 +427,7 @@ impl PeopleModel {
         params.validate()?;
         check_cell_size(&geometry, params)?;
         let bins = params.bins()?;
+        check_model_size(geometry.width(), geometry.height(), bins.count())?;
         let n = geometry.len() * bins.count();
         Ok(Self {
             geometry,
@@ -423,6 +498,7 @@ impl PeopleModel {
         params.validate()?;
         check_cell_size(&geometry, params)?;
         let bins = params.bins()?;
+        check_model_size(geometry.width(), geometry.height(), bins.count())?;
         let cells = geometry.len();
         let n = cells * bins.count();
         for (what, v) in [("alpha", &alpha), ("beta", &beta)] {

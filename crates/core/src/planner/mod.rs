@@ -401,8 +401,8 @@ pub enum PlannerError {
     /// A parameter is invalid.
     #[error("invalid planner parameter: {0}")]
     Params(String),
-    /// The help location cannot be used.
-    #[error("help location: {0}")]
+    /// The help location cannot be used (the message starts with "help location").
+    #[error("{0}")]
     Help(PlanError),
     /// The rate field does not cover the map.
     #[error(
