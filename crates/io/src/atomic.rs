@@ -1,8 +1,21 @@
-//! Atomic file output: every file is written to a temporary file in the same folder and renamed
-//! into place, so a crash never leaves a half-written output.
+//! Atomic output: every file is written to a temporary file in the same folder and renamed into
+//! place, so a crash never leaves a half-written output; and a command's output folder is
+//! written as a whole ([`OutputDir`]), so a reader sees the old set of files or the new one,
+//! never a mix.
+//!
+//! **The output-folder rule.** A command that writes a folder `OUT` writes every file into a
+//! hidden staging folder beside it, `.NAME.staging-PID` (`NAME` the last component of `OUT`,
+//! `PID` the process id), and at the end puts the staging folder in `OUT`'s place with one
+//! rename (on Linux an atomic exchange with the old folder, which is then deleted; elsewhere
+//! two renames through `.NAME.old-PID`). Before any work it checks that `OUT` is a folder or
+//! absent and that the staging folder can be created beside it (so an unwritable `--out` fails
+//! at once). Files in `OUT` that the command does not write are kept (hard-linked into the new
+//! folder); a folder or special file there that the command does not write is refused. After an
+//! error the staging folder is removed; after a kill (SIGKILL) it may stay, and the next command
+//! writing beside it deletes every `.NAME.staging-PID` and `.NAME.old-PID` whose process is gone.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 ///
@@ -51,6 +64,246 @@ pub fn create_dir(path: &Path) -> std::io::Result<()> {
     })
 }
 
+/// The part of staging folder names after `.NAME`.
+const STAGING_TAG: &str = ".staging-";
+
+/// The part of a replaced folder's name after `.NAME` (without an atomic exchange).
+const OLD_TAG: &str = ".old-";
+
+/// An output folder written as a whole (see the module's output-folder rule): the command
+/// writes into [`OutputDir::path`] and calls [`OutputDir::commit`] at the end; dropping it
+/// without a commit removes the staging folder.
+#[derive(Debug)]
+pub struct OutputDir {
+    out: PathBuf,
+    parent: PathBuf,
+    name: String,
+    staging: PathBuf,
+    owned: Vec<String>,
+    committed: bool,
+}
+
+fn named(path: &Path, what: &str, e: &std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("{}: {what}: {e}", path.display()))
+}
+
+/// Whether a name is a temporary file of [`write_atomic`].
+fn is_temp_file(name: &str) -> bool {
+    name.starts_with(".person-search-") && name.ends_with(".tmp")
+}
+
+/// Whether process `pid` still runs (`None`: cannot tell on this system).
+fn process_alive(pid: u32) -> Option<bool> {
+    let proc = Path::new("/proc");
+    if proc.join("self").exists() {
+        Some(proc.join(pid.to_string()).exists())
+    } else {
+        None
+    }
+}
+
+impl OutputDir {
+    /// Starts writing the folder `out`, whose top-level entries this command may write are
+    /// `owned` (file or folder names).
+    ///
+    /// # Errors
+    /// `out` is not a folder name, exists and is not a folder (or is a symbolic link), holds a
+    /// folder or special file the command does not write, or the staging folder cannot be
+    /// created beside it. Every message names `out`.
+    pub fn begin(out: &Path, owned: &[&str]) -> std::io::Result<Self> {
+        let invalid = |reason: String| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("{}: {reason}", out.display()),
+            )
+        };
+        let Some(name) = out.file_name().and_then(|n| n.to_str()) else {
+            return Err(invalid(
+                "expected the name of an output folder (not `.`, `..` or `/`)".into(),
+            ));
+        };
+        let name = name.to_string();
+        let parent = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(|e| {
+            named(
+                out,
+                &format!("cannot create the folder {}", parent.display()),
+                &e,
+            )
+        })?;
+        match std::fs::symlink_metadata(out) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(invalid(
+                    "is a symbolic link (expected the output folder itself)".into(),
+                ));
+            }
+            Ok(m) if !m.is_dir() => {
+                return Err(invalid("exists and is not a folder".into()));
+            }
+            Ok(_) => {
+                for entry in std::fs::read_dir(out).map_err(|e| named(out, "cannot read", &e))? {
+                    let entry = entry.map_err(|e| named(out, "cannot read", &e))?;
+                    let n = entry.file_name().to_string_lossy().into_owned();
+                    if owned.contains(&n.as_str()) || is_temp_file(&n) {
+                        continue;
+                    }
+                    let t = entry
+                        .file_type()
+                        .map_err(|e| named(&entry.path(), "cannot read", &e))?;
+                    if !(t.is_file() || t.is_symlink()) {
+                        return Err(invalid(format!(
+                            "holds `{n}`, a folder or special file this command does not write \
+                             (expected a new folder, an empty one or an earlier output of the \
+                             same command)"
+                        )));
+                    }
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(named(out, "cannot read", &e)),
+        }
+        clean_stale(&parent, &name);
+        let staging = parent.join(format!(".{name}{STAGING_TAG}{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging)
+                .map_err(|e| named(&staging, "cannot remove the old staging folder", &e))?;
+        }
+        std::fs::create_dir(&staging).map_err(|e| {
+            named(
+                out,
+                &format!("cannot create the staging folder {}", staging.display()),
+                &e,
+            )
+        })?;
+        Ok(Self {
+            out: out.to_path_buf(),
+            parent,
+            name,
+            staging,
+            owned: owned.iter().map(|s| (*s).to_string()).collect(),
+            committed: false,
+        })
+    }
+
+    /// The folder to write into (the staging folder).
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// The final folder.
+    pub fn out(&self) -> &Path {
+        &self.out
+    }
+
+    /// Puts the written set in place of the old one.
+    ///
+    /// # Errors
+    /// Any I/O error, naming the folder; the old set is then still in place.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let out = self.out.clone();
+        let exists = std::fs::symlink_metadata(&out).is_ok_and(|m| m.is_dir());
+        if exists {
+            self.carry_foreign()?;
+            if !exchange(&self.staging, &out)? {
+                let old =
+                    self.parent
+                        .join(format!(".{}{OLD_TAG}{}", self.name, std::process::id()));
+                std::fs::rename(&out, &old)
+                    .map_err(|e| named(&out, "cannot replace the folder", &e))?;
+                if let Err(e) = std::fs::rename(&self.staging, &out) {
+                    let _ = std::fs::rename(&old, &out);
+                    return Err(named(&out, "cannot replace the folder", &e));
+                }
+                self.committed = true;
+                let _ = std::fs::remove_dir_all(&old);
+                return Ok(());
+            }
+            // The staging path now holds the old set.
+            self.committed = true;
+            let _ = std::fs::remove_dir_all(&self.staging);
+        } else {
+            std::fs::rename(&self.staging, &out)
+                .map_err(|e| named(&out, "cannot create the folder", &e))?;
+            self.committed = true;
+        }
+        Ok(())
+    }
+
+    /// Hard-links the files of `out` that this command does not write into the staging folder,
+    /// so that they survive the replacement.
+    fn carry_foreign(&self) -> std::io::Result<()> {
+        for entry in
+            std::fs::read_dir(&self.out).map_err(|e| named(&self.out, "cannot read", &e))?
+        {
+            let entry = entry.map_err(|e| named(&self.out, "cannot read", &e))?;
+            let n = entry.file_name().to_string_lossy().into_owned();
+            if self.owned.contains(&n) || is_temp_file(&n) {
+                continue;
+            }
+            let target = self.staging.join(entry.file_name());
+            if std::fs::symlink_metadata(&target).is_ok() {
+                continue;
+            }
+            std::fs::hard_link(entry.path(), &target)
+                .map_err(|e| named(&entry.path(), "cannot keep the file", &e))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// Swaps two folders atomically; `Ok(false)` when this system or file system cannot.
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<bool> {
+    use rustix::fs::{CWD, RenameFlags, renameat_with};
+    match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
+        Ok(()) => Ok(true),
+        Err(e) if e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS => Ok(false),
+        Err(e) => Err(named(b, "cannot replace the folder", &e.into())),
+    }
+}
+
+/// Swaps two folders atomically; `Ok(false)` when this system or file system cannot.
+#[cfg(not(target_os = "linux"))]
+fn exchange(_: &Path, _: &Path) -> std::io::Result<bool> {
+    Ok(false)
+}
+
+/// Removes the staging and replaced folders of `.NAME` in `parent` whose process is gone.
+fn clean_stale(parent: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    let prefix = format!(".{name}");
+    for entry in entries.flatten() {
+        let n = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = n.strip_prefix(&prefix) else {
+            continue;
+        };
+        let Some(pid) = rest
+            .strip_prefix(STAGING_TAG)
+            .or_else(|| rest.strip_prefix(OLD_TAG))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let gone = pid == std::process::id() || process_alive(pid) == Some(false);
+        if gone && entry.file_type().is_ok_and(|t| t.is_dir()) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -70,5 +323,65 @@ mod tests {
         assert!(leftovers.is_empty());
         let err = write_atomic(&dir.path().join("missing/x.txt"), b"x").unwrap_err();
         assert!(err.to_string().contains("missing/x.txt"));
+    }
+
+    fn listing(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn output_dirs_replace_the_whole_set() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let owned = ["a.txt", "b.txt"];
+        // A new folder.
+        let o = OutputDir::begin(&out, &owned).unwrap();
+        write_atomic(&o.path().join("a.txt"), b"1").unwrap();
+        write_atomic(&o.path().join("b.txt"), b"1").unwrap();
+        assert!(!out.exists());
+        o.commit().unwrap();
+        assert_eq!(listing(&out), ["a.txt", "b.txt"]);
+        // A second set without b.txt replaces the first; a foreign file stays.
+        std::fs::write(out.join("notes.md"), "mine").unwrap();
+        let o = OutputDir::begin(&out, &owned).unwrap();
+        write_atomic(&o.path().join("a.txt"), b"2").unwrap();
+        o.commit().unwrap();
+        assert_eq!(listing(&out), ["a.txt", "notes.md"]);
+        assert_eq!(std::fs::read(out.join("a.txt")).unwrap(), b"2");
+        assert_eq!(listing(dir.path()), ["out"]);
+        // Dropped without commit: nothing changes and nothing stays.
+        let o = OutputDir::begin(&out, &owned).unwrap();
+        write_atomic(&o.path().join("a.txt"), b"3").unwrap();
+        drop(o);
+        assert_eq!(std::fs::read(out.join("a.txt")).unwrap(), b"2");
+        assert_eq!(listing(dir.path()), ["out"]);
+        // A foreign folder is refused; so is a file given as the folder.
+        std::fs::create_dir(out.join("sub")).unwrap();
+        let e = OutputDir::begin(&out, &owned).unwrap_err();
+        assert!(e.to_string().contains("`sub`"), "{e}");
+        let e = OutputDir::begin(&out.join("a.txt"), &owned).unwrap_err();
+        assert!(e.to_string().contains("not a folder"), "{e}");
+    }
+
+    #[test]
+    fn stale_staging_folders_of_dead_processes_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        // No process has id u32::MAX - 1 (Linux caps ids at 2^22).
+        let stale = dir
+            .path()
+            .join(format!(".out{STAGING_TAG}{}", u32::MAX - 1));
+        std::fs::create_dir(&stale).unwrap();
+        std::fs::write(stale.join("a.txt"), "x").unwrap();
+        let o = OutputDir::begin(&out, &["a.txt"]).unwrap();
+        o.commit().unwrap();
+        if process_alive(1).is_some() {
+            assert_eq!(listing(dir.path()), ["out"]);
+        }
     }
 }

@@ -398,6 +398,7 @@ enum Input {
 
 /// Reads tree JSON or a plan.json. Error paths inside a plan's tree start with `tree.`.
 fn read_input(text: &str) -> Result<(Input, Tree<person_search_sbt::JsonLeaf>, Option<TrueLaws>)> {
+    person_search_io::json::check_unique_keys(text).map_err(|e| anyhow!("{e}"))?;
     let value: serde_json::Value = match serde_json::from_str(text) {
         Ok(v) => v,
         // The tree parser words JSON syntax errors as the rest of the tree errors.
@@ -473,7 +474,14 @@ pub fn run(a: &AnalyzeArgs) -> Result<()> {
         }
         None => tree.flatten()?,
     };
-    let analysis = analyze(&flat, &grid, engine)?;
+    let analysis = analyze(&flat, &grid, engine).map_err(|e| {
+        let hint = if matches!(engine, Engine::Dtmc | Engine::DtmcExact) {
+            " (the dtmc engines build one state per leaf; --engine schedule handles large trees)"
+        } else {
+            ""
+        };
+        anyhow!("{}: {e}{hint}", a.tree.display())
+    })?;
     let leaves = tree.leaves();
     let conditions = leaves
         .iter()

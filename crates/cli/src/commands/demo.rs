@@ -26,7 +26,7 @@ use person_search_core::model::{ModelParams, PeopleModel};
 use person_search_core::planner::{Plan, PlanRates, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::world::{DemoParams, RateParams, generate_demo};
-use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::atomic::{OutputDir, create_dir, write_atomic};
 use person_search_io::config::Config;
 use person_search_io::map::load_map;
 use person_search_io::model_file::{ModelMeta, write_model};
@@ -165,6 +165,17 @@ impl Stage {
     }
 }
 
+/// The top-level entries `demo` writes into `--out`.
+const NAMES: [&str; 7] = [
+    "world",
+    "model",
+    "plans",
+    "evaluation",
+    "trials",
+    "demo.json",
+    "index.html",
+];
+
 /// Runs `demo`.
 pub fn run(a: &DemoArgs) -> Result<()> {
     // The flags are checked before anything is generated or written.
@@ -187,8 +198,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         }
     };
     let mut stage = Stage::new(6);
-    let out = &a.out;
-    create_dir(out)?;
+    // Everything is written into a staging folder beside --out that replaces it at the end.
+    let output = OutputDir::begin(&a.out, &NAMES)?;
+    let out = output.path();
 
     // 1. The world and its logs.
     stage.start("generating the world and patrolling");
@@ -413,8 +425,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         &calibration_html,
         total,
     );
-    let index = out.join("index.html");
-    write_atomic(&index, page.as_bytes())?;
+    write_atomic(&out.join("index.html"), page.as_bytes())?;
+    output.commit()?;
+    let index = a.out.join("index.html");
     crate::outln!(
         "person-search demo{}: {} patrol day(s), {} start poses, {} trial runs per strategy and place, {total:.1} s",
         if a.quick { " --quick" } else { "" },
@@ -555,7 +568,12 @@ fn trials_section(
     let args = <Cli as clap::Parser>::try_parse_from(argv)
         .context("the demo's trials arguments")?
         .a;
-    let done = crate::commands::trials::execute(&args)?;
+    let mut done = crate::commands::trials::execute(&args)?;
+    // The trials read the staging folder; their files name the final one.
+    let (staged, fin) = (out.display().to_string(), demo.out.display().to_string());
+    for (_, text) in &mut done.files {
+        *text = text.replace(&staged, &fin);
+    }
     let dir = out.join("trials");
     create_dir(&dir)?;
     for (name, text) in &done.files {

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use person_search_core::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
-use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::atomic::{OutputDir, write_atomic};
 
 use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
 use crate::shared::evaluation_files::render;
@@ -68,6 +68,8 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         );
     }
     check_threads(a.threads)?;
+    // The output folder is checked (and its staging folder made) before the work.
+    let stage = OutputDir::begin(&a.out, &crate::shared::evaluation_files::NAMES)?;
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
     let eval = EvalParams {
         starts: a.starts,
@@ -97,10 +99,10 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     let elapsed = t0.elapsed().as_secs_f64();
     let summary = summarize(&results, &eval);
     let files = render(&results, &summary, &eval, &config, world.bin)?;
-    create_dir(&a.out)?;
     for (name, text) in &files {
-        write_atomic(&a.out.join(name), text.as_bytes())?;
+        write_atomic(&stage.path().join(name), text.as_bytes())?;
     }
+    stage.commit()?;
     print_summary(&summary, elapsed, &a.out)?;
     Ok(())
 }

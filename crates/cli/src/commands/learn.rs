@@ -132,7 +132,9 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         beta0: a.prior_beta.unwrap_or(m.beta0),
         max_variance: a.max_variance.unwrap_or(m.max_variance),
     };
-    params.validate().context("invalid model option")?;
+    params
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", param_source(&e, a)))?;
     let learn = LearnParams {
         step: a.step.unwrap_or(l.step),
         training_range: a.range.unwrap_or(l.training_range),
@@ -141,11 +143,25 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         segment_distance: a.segment_distance.unwrap_or(l.segment_distance),
         segment_duration: a.segment_duration.unwrap_or(l.segment_duration),
         time_offset: match &a.start_time {
-            Some(t) => parse_time_of_day(t).context("--start-time")?,
+            Some(t) => {
+                let v = parse_time_of_day(t).context("--start-time")?;
+                if !(0.0..params.period).contains(&v) {
+                    bail!(
+                        "--start-time {t}: expected a time of day in [0, {}) s or HH:MM[:SS]",
+                        params.period
+                    );
+                }
+                v
+            }
             None => l.time_offset,
         },
     };
-    learn.validate().context("invalid learning option")?;
+    learn.validate().map_err(|e| match &e {
+        person_search_core::model::LearnError::Param(p) => {
+            anyhow::anyhow!("{}: {e}", param_source(p, a))
+        }
+        _ => anyhow::anyhow!("{e}"),
+    })?;
     let f = config.found;
     let found = FoundParams {
         confirm_time: a.confirm_time.unwrap_or(f.confirm_time),
@@ -165,20 +181,40 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         };
         anyhow::anyhow!("{flag}: {e}")
     })?;
+    check_writable_file(&a.out)?;
     let tracks = read_tracks(&a.tracks)?;
     let map = a.map.as_deref().map(load_map).transpose()?;
-    let (mut model, free) = match &map {
-        Some(m) => {
-            let model = PeopleModel::over_map(&m.grid, &params)?;
+    let grid_context = |over: String| {
+        format!(
+            "the model grid over {over} with cells of {} m (--cell-size, [model] cell_size) and \
+             bins of {} s (--bin-length, --period)",
+            params.cell_size, params.bin_length
+        )
+    };
+    let (mut model, free) = match (&map, &a.map) {
+        (Some(m), Some(path)) => {
+            let model = PeopleModel::over_map(&m.grid, &params)
+                .with_context(|| grid_context(format!("the map {}", path.display())))?;
             let free = free_cells(&m.grid, model.geometry());
             (model, free)
         }
-        None if a.poses.is_some() => bail!("--map is required with --poses"),
-        None => {
-            let g = grid_over_tracks(&tracks, params.cell_size)?;
-            (PeopleModel::new(g, &params)?, vec![true; g.len()])
+        _ if a.poses.is_some() => bail!("--map is required with --poses"),
+        _ => {
+            let over = || grid_context(format!("the tracks of {}", a.tracks.display()));
+            let g = grid_over_tracks(&tracks, params.cell_size).with_context(over)?;
+            (
+                PeopleModel::new(g, &params).with_context(over)?,
+                vec![true; g.len()],
+            )
         }
     };
+    if !a.no_found {
+        let g = model.geometry();
+        person_search_core::model::check_found_size(g.width(), g.height(), model.bins().count())
+            .with_context(|| {
+                format!("{} (or --no-found)", grid_context(String::from("the data")))
+            })?;
+    }
     check_overlap(&a.tracks, &tracks, model.geometry())?;
     let mut found_stats = None;
     let (stats, observer) = if let Some(poses_path) = &a.poses {
@@ -329,6 +365,64 @@ fn file_name(p: &Path) -> String {
         || p.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
     )
+}
+
+/// Which flag (or configuration key) set the parameter an error names.
+fn param_source(e: &ModelError, a: &LearnArgs) -> String {
+    let ModelError::BadParam { name, .. } = e else {
+        return "invalid option".to_string();
+    };
+    let (flag, set, section) = match *name {
+        "cell_size" => ("--cell-size", a.cell_size.is_some(), "model"),
+        "bin_length" => ("--bin-length", a.bin_length.is_some(), "model"),
+        "period" => ("--period", a.period.is_some(), "model"),
+        "alpha0" => ("--prior-alpha", a.prior_alpha.is_some(), "model"),
+        "beta0" => ("--prior-beta", a.prior_beta.is_some(), "model"),
+        "max_variance" => ("--max-variance", a.max_variance.is_some(), "model"),
+        "step" => ("--step", a.step.is_some(), "learn"),
+        "training_range" => ("--range", a.range.is_some(), "learn"),
+        "max_pose_gap" => ("--max-pose-gap", a.max_pose_gap.is_some(), "learn"),
+        "min_track_duration" => (
+            "--min-track-duration",
+            a.min_track_duration.is_some(),
+            "learn",
+        ),
+        "segment_distance" => ("--segment-distance", a.segment_distance.is_some(), "learn"),
+        "segment_duration" => ("--segment-duration", a.segment_duration.is_some(), "learn"),
+        "time_offset" => ("--start-time", a.start_time.is_some(), "learn"),
+        other => return format!("option {other}"),
+    };
+    if set {
+        flag.to_string()
+    } else {
+        let file = a
+            .config
+            .as_ref()
+            .map_or_else(String::new, |c| format!("{}: ", c.display()));
+        format!("{file}[{section}] {name}")
+    }
+}
+
+/// Checks before any work that `out` can be written: its folder exists and is a folder.
+fn check_writable_file(out: &Path) -> Result<()> {
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "--out {}: the folder {} does not exist",
+            out.display(),
+            dir.display()
+        );
+    }
+    if out.is_dir() {
+        bail!(
+            "--out {}: is a folder (expected a file name)",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// Refuses tracks that miss the grid entirely (wrong frame or units).

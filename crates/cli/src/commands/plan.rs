@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use person_search_core::planner::{Plan, Strategy};
-use person_search_io::atomic::create_dir;
+use person_search_io::atomic::OutputDir;
 use person_search_io::bt_xml::check_frame_id;
 use person_search_io::plan_file::InputsJson;
 
 use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
 use crate::shared::parse::parse_point;
 use crate::shared::plan_files::PlanFiles;
-use crate::shared::world::{BinChoice, World};
+use crate::shared::world::{BinChoice, World, help_error};
 
 /// `person-search plan`
 #[derive(Debug, Args)]
@@ -88,8 +88,13 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         )
     })?;
     let help = parse_point("--at", &a.at)?;
+    // The output folder is checked (and its staging folder made) before the work.
+    let stage = OutputDir::begin(&a.out, &PlanFiles::NAMES)?;
     let world = World::load(&a.map, &a.model, &a.when, &config)?;
-    let ctx = world.rates.context(&world.space, help, &config.planner)?;
+    let ctx = world
+        .rates
+        .context(&world.space, help, &config.planner)
+        .map_err(|e| help_error(e, &a.at, a.config.as_deref()))?;
     let plan = ctx.plan(strategy, a.seed)?;
     let inputs = InputsJson {
         map: a.map.display().to_string(),
@@ -99,8 +104,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         robot_radius: config.map.robot_radius,
     };
     let files = PlanFiles::render(&plan, &world, &config, inputs)?;
-    create_dir(&a.out)?;
-    files.write(&a.out)?;
+    files.write(stage.path())?;
+    stage.commit()?;
     print_summary(&plan, &files, &a.out)?;
     Ok(())
 }

@@ -19,7 +19,7 @@ use person_search_core::execution::trials::{
 };
 use person_search_core::planner::Strategy;
 use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
-use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::atomic::{OutputDir, write_atomic};
 use person_search_io::input::{InputKind, read_text_limited};
 use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
@@ -207,15 +207,22 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
         return match schema.as_deref() {
             Some(TRUTH_SCHEMA) => {
                 let truth = parse_truth(path, &text)?;
+                let (p, q) = (truth.time.period, world.model.bins().period());
+                if (p - q).abs() > 1e-9 * q {
+                    bail!(
+                        "{}: the truth's time.period is {p} s, but the model {} has a period of \
+                         {q} s (expected the same period: the trials' times would be mapped into \
+                         the model's bins modulo its period)",
+                        path.display(),
+                        a.model.display()
+                    );
+                }
                 let sampler = TruthSampler::new(&truth, &world.map.grid).with_context(|| {
                     format!("{}: the truth does not fit the map", path.display())
                 })?;
                 Ok((People::Truth(Box::new(sampler)), warnings))
             }
             Some(s) if is_model_schema(s) => {
-                if !(a.dwell.is_finite() && a.dwell > 0.0) {
-                    bail!("--dwell {}: expected a positive number of seconds", a.dwell);
-                }
                 let (model, _) = parse_model(path, &text)?;
                 Ok((
                     People::Model(ModelPeople::new(&model, a.dwell, Some(sim.free_cells()))),
@@ -257,11 +264,13 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
 
 /// Runs `trials`.
 pub fn run(a: &TrialsArgs) -> Result<()> {
+    // The output folder is checked (and its staging folder made) before the work.
+    let stage = OutputDir::begin(&a.out, &NAMES)?;
     let done = execute(a)?;
-    create_dir(&a.out)?;
     for (name, text) in &done.files {
-        write_atomic(&a.out.join(name), text.as_bytes())?;
+        write_atomic(&stage.path().join(name), text.as_bytes())?;
     }
+    stage.commit()?;
     print_summary(
         &done.trials,
         &done.rows,
@@ -271,6 +280,17 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
     )?;
     Ok(())
 }
+
+/// The names of the files `trials` writes.
+pub const NAMES: [&str; 7] = [
+    "runs.csv",
+    "table.json",
+    "table.md",
+    "time.svg",
+    "calibration.json",
+    "calibration.md",
+    "calibration.svg",
+];
 
 /// Parses `--checkpoints T,T,...` against the planner's `t_max`.
 fn parse_checkpoints(list: Option<&[String]>, t_max: f64) -> Result<Vec<f64>> {
@@ -347,6 +367,9 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
     check_threads(a.threads)?;
+    if !(a.dwell.is_finite() && a.dwell > 0.0) {
+        bail!("--dwell {}: expected a positive number of seconds", a.dwell);
+    }
     let base = config.simulation;
     let sight = match a.sight.as_deref() {
         Some(text) => Sight::from_id(text.trim())

@@ -109,7 +109,7 @@ pub fn render(
         paper_medians_140s: paper_medians(),
     })?;
     let n = summary.poses;
-    Ok(vec![
+    let files = vec![
         ("results.csv", results_csv(results, eval)),
         ("summary.json", json),
         (
@@ -148,5 +148,17 @@ pub fn render(
                 &format!("expected time to success from {n} start poses (paper Fig. 6)"),
             ),
         ),
-    ])
+    ];
+    debug_assert!(files.iter().map(|f| f.0).eq(NAMES));
+    Ok(files)
 }
+
+/// The names of the files [`render`] returns, in order.
+pub const NAMES: [&str; 6] = [
+    "results.csv",
+    "summary.json",
+    "summary.md",
+    "success.svg",
+    "success_exact.svg",
+    "mtts.svg",
+];

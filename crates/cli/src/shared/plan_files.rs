@@ -87,6 +87,9 @@ impl PlanFiles {
         })
     }
 
+    /// The names of the files [`PlanFiles::write`] writes.
+    pub const NAMES: [&'static str; 3] = ["tree.xml", "plan.json", "plan.svg"];
+
     /// Writes the files into `dir` (each atomically).
     pub fn write(&self, dir: &Path) -> Result<()> {
         write_atomic(&dir.join("tree.xml"), &self.xml)?;

@@ -42,7 +42,17 @@ impl BinChoice {
     pub fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
         let n = model.bins().count();
         match (&self.time, self.bin) {
-            (Some(t), _) => Ok(Some(model.bin_of(parse_time_of_day(t)?))),
+            (Some(t), _) => {
+                let period = model.bins().period();
+                let v = parse_time_of_day(t).with_context(|| format!("--time {t}"))?;
+                if !(0.0..period).contains(&v) {
+                    bail!(
+                        "--time {t}: expected a time of day in [0, {period}) s (the model's \
+                         period) or HH:MM[:SS]"
+                    );
+                }
+                Ok(Some(model.bin_of(v)))
+            }
             (None, Some(k)) if k < n => Ok(Some(k)),
             (None, Some(k)) => bail!(
                 "--bin {k} is out of range (the model has bins 0 to {})",
@@ -50,6 +60,48 @@ impl BinChoice {
             ),
             (None, None) => Ok(None),
         }
+    }
+}
+
+/// Refuses a model whose grid does not cover the map (up to one model cell), naming both files.
+fn check_covers(space: &PlanningSpace, model: &PeopleModel, map: &Path, file: &Path) -> Result<()> {
+    let (map_min, map_max) = space.geometry().world_bounds();
+    let (model_min, model_max) = model.geometry().world_bounds();
+    let slack = model.geometry().resolution();
+    let covers = model_min.x <= map_min.x + slack
+        && model_min.y <= map_min.y + slack
+        && model_max.x >= map_max.x - slack
+        && model_max.y >= map_max.y - slack;
+    if !covers {
+        bail!(
+            "{}: the model's grid does not cover the map {}: the model spans {model_min}–{model_max}, \
+             the map {map_min}–{map_max} (expected a model learned or imported over this map)",
+            file.display(),
+            map.display()
+        );
+    }
+    Ok(())
+}
+
+/// The error of a help location given with `--at TEXT`: names the flag, and the configuration
+/// file when its values (robot radius, snapping distance) may be why the location was refused.
+pub fn help_error(
+    e: person_search_core::planner::PlannerError,
+    at: &str,
+    config: Option<&Path>,
+) -> anyhow::Error {
+    use person_search_core::planner::PlannerError;
+    use person_search_core::planning::PlanError;
+    match &e {
+        PlannerError::Help(PlanError::NotFree { .. }) => match config {
+            Some(c) => anyhow::anyhow!(
+                "--at {at}: {e} ([map] robot_radius and [planner] max_snap from {})",
+                c.display()
+            ),
+            None => anyhow::anyhow!("--at {at}: {e}"),
+        },
+        PlannerError::Help(_) => anyhow::anyhow!("--at {at}: {e}"),
+        _ => e.into(),
     }
 }
 
@@ -76,6 +128,7 @@ impl World {
         let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
         let model_path = model;
         let (model, _) = read_model(model_path)?;
+        check_covers(&space, &model, map, model_path)?;
         let bin = when.resolve_or_busiest(&model)?;
         let rates = PlanRates::of(&model, bin, config.planner.rates)
             .with_context(|| format!("{}", model_path.display()))?;
