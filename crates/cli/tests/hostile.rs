@@ -317,12 +317,12 @@ fn hostile_planner_step_budgets() {
         (
             "dt.toml",
             "[planner.actions]\ndt = 1e-9\n",
-            vec!["dt = 0.000000001", "steps"],
+            vec!["dt = 1e-9", "steps"],
         ),
         (
             "tmax.toml",
             "[planner.actions]\nt_max = 1e9\n",
-            vec!["t_max = 1000000000", "steps"],
+            vec!["t_max = 1000000000.0", "steps"],
         ),
         (
             "slow.toml",
@@ -384,7 +384,7 @@ fn hostile_planner_step_budgets() {
         vec![
             "plan", "--map", m, "--model", mo, "--at", "5,5", "--t-max", "1e9", "--out", o,
         ],
-        vec!["--t-max", "t_max = 1000000000", "steps"],
+        vec!["--t-max", "t_max = 1000000000.0", "steps"],
     ));
     // The SBT time grid of `analyze` has its own budget (10^7 steps).
     let tree = dir.path().join("tree.json");
@@ -397,4 +397,347 @@ fn hostile_planner_step_budgets() {
         ),
     ]);
     assert_all_fail(&cases);
+}
+
+/// A minimal truth JSON over [`crate::util::small_floor`] with the given period.
+fn truth_json(period: f64) -> String {
+    format!(
+        r#"{{"schema": "person-search/truth/1", "description": "test", "seed": 1,
+  "time": {{"origin": "t is seconds since a start", "period": {period:?}}},
+  "walking": {{"radius": 0.25, "clearance": 0.3, "speed_mean": 1.3, "speed_sd": 0.12,
+    "speed_min": 0.9, "speed_max": 1.7, "lateral_sd": 0.35, "lateral_max": 0.8,
+    "seat_jitter": 0.1}},
+  "endpoints": [{{"name": "a", "kind": "entrance", "x": 2.0, "y": 5.0}},
+    {{"name": "b", "kind": "entrance", "x": 8.0, "y": 5.0}}],
+  "areas": [],
+  "flows": [{{"name": "f", "profile": [{{"at": 0.0, "per_hour": 10.0}},
+      {{"at": {period:?}, "per_hour": 10.0}}],
+    "origins": [{{"endpoint": "a", "weight": 1.0}}],
+    "destinations": [{{"endpoint": "b", "weight": 1.0}}], "return_to_origin": 0.0}}]}}"#
+    )
+}
+
+/// A map YAML over `image` with the given resolution and origin text.
+fn map_yaml(dir: &Path, name: &str, image: &str, resolution: &str, origin: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        format!(
+            "image: {image}\nresolution: {resolution}\norigin: {origin}\nnegate: 0\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// Every remaining case of issue 12's "Found" list: allocation from input numbers, silent
+/// nonsense and unclear messages. Each fails with one `error:` line naming the file, flag or
+/// key and what was expected.
+#[test]
+fn hostile_found_cases_fail_cleanly() {
+    use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
+    use person_search_core::model::{ModelParams, PeopleModel};
+    use person_search_io::map::write_map;
+    use person_search_io::model_file::{ModelMeta, write_model};
+
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Arguments as `&'static str`, so that the case table can mix them freely.
+    let leak = |p: &Path| -> &'static str { Box::leak(s(p).to_string().into_boxed_str()) };
+    let (map, model, _) = inputs(d);
+    let (m, mo) = (leak(&map), leak(&model));
+    let out = d.join("out");
+    let o = leak(&out);
+    let file = |name: &str, text: &[u8]| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let ok_tracks = file(
+        "tracks.csv",
+        b"t,track_id,x,y\n0,1,5,5\n1,1,5.5,5\n2,1,6,5\n",
+    );
+    let tr = leak(&ok_tracks);
+    // A model JSON declaring 32768 x 32768 cells and 24 bins (446 bytes).
+    let bomb = file(
+        "bomb.json",
+        br#"{"schema": "person-search/model/1", "source": "x",
+  "grid": {"width": 32768, "height": 32768, "cell_size": 1, "origin": [0, 0, 0]},
+  "time": {"bins": 24, "bin_length": 3600, "period": 86400}, "prior": {"alpha": 1, "beta": 1},
+  "max_variance": 0.0002777777777777778, "learning": null,
+  "alpha": [[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[]],
+  "beta": [[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[],[]]}"#,
+    );
+    // Two tracks 30 km apart (learn --static without a map builds the grid over them).
+    let mut far = String::from("t,track_id,x,y\n");
+    for k in 0..10 {
+        let _ = writeln!(
+            far,
+            "{},1,{},1",
+            f64::from(k) * 0.5,
+            1.0 + f64::from(k) * 0.2
+        );
+    }
+    for k in 0..10 {
+        let _ = writeln!(far, "{},2,{},30000", 100.0 + f64::from(k) * 0.5, 30000.0);
+    }
+    let far = file("far.csv", far.as_bytes());
+    // Map YAML numbers out of range, a bad PGM magic number.
+    file(
+        "tiny.pgm",
+        &[b"P5\n10 10\n255\n".as_slice(), &[254u8; 100]].concat(),
+    );
+    file(
+        "p55.pgm",
+        &[b"P55\n10 10\n255\n".as_slice(), &[254u8; 100]].concat(),
+    );
+    let huge_res = map_yaml(d, "huge_res.yaml", "tiny.pgm", "1e308", "[0.0, 0.0, 0.0]");
+    let tiny_res = map_yaml(d, "tiny_res.yaml", "tiny.pgm", "1e-320", "[0.0, 0.0, 0.0]");
+    let far_origin = map_yaml(d, "far_origin.yaml", "tiny.pgm", "0.1", "[1e308, 0.0, 0.0]");
+    let p55 = map_yaml(d, "p55.yaml", "p55.pgm", "0.1", "[0.0, 0.0, 0.0]");
+    // Duplicate JSON keys.
+    let dup_tree = file(
+        "dup_tree.json",
+        br#"{"type": "action", "name": "A1", "name": "A2", "p_success": 0.8, "mu": 0.1, "nu": 0.5}"#,
+    );
+    let model_text = std::fs::read_to_string(&model).unwrap();
+    let dup_model = file(
+        "dup_model.json",
+        model_text
+            .replacen("\"source\":", "\"source\": \"a\",\n  \"source\":", 1)
+            .as_bytes(),
+    );
+    let truth = file("truth.json", truth_json(86_400.0).as_bytes());
+    let dup_truth = file(
+        "dup_truth.json",
+        truth_json(86_400.0)
+            .replacen("\"seed\": 1,", "\"seed\": 1, \"seed\": 2,", 1)
+            .as_bytes(),
+    );
+    let dup_places = file(
+        "dup_places.json",
+        br#"[{"name": "a", "x": 5.0, "x": 6.0, "y": 5.0}]"#,
+    );
+    // A model of another period than the truth's (12 h).
+    let half_day = d.join("half_day.json");
+    {
+        let params = ModelParams {
+            period: 43_200.0,
+            ..ModelParams::default()
+        };
+        let grid = crate::util::small_floor();
+        let mut mdl = PeopleModel::over_map(&grid, &params).unwrap();
+        for cell in 0..mdl.cell_count() {
+            mdl.observe(cell, 9, 3600.0, 2.0);
+        }
+        let meta = ModelMeta {
+            source: "test".into(),
+            learning: None,
+        };
+        write_model(&half_day, &mdl, &meta).unwrap();
+    }
+    // A map twice as large as the model's grid.
+    let big_map = {
+        let g = GridGeometry::new(400, 200, 0.1, [0.0; 3]).unwrap();
+        let grid = OccupancyGrid::from_fn(g, |c| {
+            if c.x < 0.2 || c.x > 39.8 || c.y < 0.2 || c.y > 19.8 {
+                Occupancy::Occupied
+            } else {
+                Occupancy::Free
+            }
+        });
+        write_map(d, "big", &grid).unwrap()
+    };
+    let atc = file("atc.csv", b"x1,x2,t,y\n1.25,1.75,0,36\n1.25,1.75,99,2\n");
+    let radius = file("radius.toml", b"[map]\nrobot_radius = 4.9\n");
+    let mut field = b"t,track_id,x,y\n0,1,".to_vec();
+    field.extend(std::iter::repeat_n(b'A', 2_000_000));
+    field.extend_from_slice(b",1\n");
+    let big_field = file("big_field.csv", &field);
+    // A 10^5-leaf fallback.
+    let mut leaves = String::from(r#"{"type": "fallback", "children": ["#);
+    for k in 0..100_000 {
+        let sep = if k == 0 { "" } else { "," };
+        let _ = write!(
+            leaves,
+            r#"{sep}{{"type": "action", "name": "A{k}", "p_success": 0.5, "mu": 0.1, "nu": 0.5}}"#
+        );
+    }
+    leaves.push_str("]}");
+    let big_tree = file("big_tree.json", leaves.as_bytes());
+    // An output folder below a regular file.
+    let blocked = d.join("tracks.csv").join("out");
+
+    let (bo, fa, bf) = (s(&bomb), s(&far), s(&big_field));
+    let learn = |extra: &[&'static str]| {
+        let mut v = vec!["learn", "--map", m, "--tracks", tr, "--static", "--out"];
+        v.push(Box::leak(
+            d.join("m.json").display().to_string().into_boxed_str(),
+        ));
+        v.extend_from_slice(extra);
+        v
+    };
+    let plan = |extra: &[&'static str]| {
+        let mut v = vec!["plan", "--map", m, "--model", mo, "--out", o];
+        v.extend_from_slice(extra);
+        v
+    };
+    let trials = |model: &'static str, truth: &'static str, extra: &[&'static str]| {
+        let mut v = vec![
+            "trials", "--map", m, "--model", model, "--truth", truth, "--at", "5,5", "--runs", "2",
+            "--out", o,
+        ];
+        v.extend_from_slice(extra);
+        v
+    };
+    let (tru, hd) = (leak(&truth), leak(&half_day));
+    let mut cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        // Allocation from input numbers.
+        (vec!["model", "info", bo], vec![bo, "`grid`", "2^24"]),
+        (
+            vec!["plan", "--map", m, "--model", bo, "--at", "5,5", "--out", o],
+            vec![bo, "2^24"],
+        ),
+        (
+            learn(&["--cell-size", "0.002"]),
+            vec!["--cell-size", "0.002", m, "2^24"],
+        ),
+        (
+            vec!["learn", "--tracks", fa, "--static", "--out", o],
+            vec![fa, "30002 x 30002", "2^24"],
+        ),
+        // Map numbers and magic.
+        (
+            vec!["map", "info", s(&huge_res)],
+            vec![s(&huge_res), "`resolution`", "1e308"],
+        ),
+        (
+            vec!["map", "info", s(&tiny_res)],
+            vec![s(&tiny_res), "`resolution`", "[0.001"],
+        ),
+        (
+            vec!["map", "info", s(&far_origin)],
+            vec![s(&far_origin), "`origin`", "1e308"],
+        ),
+        (
+            vec!["map", "info", s(&p55)],
+            vec!["p55.pgm", "\"P55\"", "P5 or P2"],
+        ),
+        // Learning parameters.
+        (
+            learn(&["--range", "0"]),
+            vec!["--range", "training_range = 0.0", "positive"],
+        ),
+        (
+            learn(&["--max-variance", "0"]),
+            vec!["--max-variance", "> 0"],
+        ),
+        (
+            learn(&["--segment-distance", "0"]),
+            vec!["--segment-distance", "positive"],
+        ),
+        (
+            learn(&["--start-time=-1"]),
+            vec!["--start-time -1", "[0, 86400)"],
+        ),
+        (
+            learn(&["--start-time", "1e20"]),
+            vec!["--start-time 1e20", "[0, 86400)"],
+        ),
+        // Duplicate keys.
+        (
+            vec!["analyze", s(&dup_tree)],
+            vec![s(&dup_tree), "duplicate key \"name\""],
+        ),
+        (
+            vec!["model", "info", s(&dup_model)],
+            vec![s(&dup_model), "duplicate key \"source\""],
+        ),
+        (
+            trials(mo, leak(&dup_truth), &[]),
+            vec![s(&dup_truth), "duplicate key \"seed\""],
+        ),
+        (
+            trials(mo, tru, &["--places", leak(&dup_places)]),
+            vec![s(&dup_places), "duplicate key \"x\""],
+        ),
+        // Times, durations and periods.
+        (
+            plan(&["--at", "5,5", "--time=-1"]),
+            vec!["--time -1", "[0, 86400)"],
+        ),
+        (
+            plan(&["--at", "5,5", "--time", "1e20"]),
+            vec!["--time 1e20", "[0, 86400)"],
+        ),
+        (
+            trials(mo, tru, &["--dwell=-1"]),
+            vec!["--dwell -1", "positive"],
+        ),
+        (
+            trials(hd, tru, &[]),
+            vec![s(&truth), s(&half_day), "86400", "43200"],
+        ),
+        (
+            vec!["import", "atc-grid", s(&atc), "--map", m, "--out", o],
+            vec![s(&atc), "line 3", "hour index 99", "100 hours"],
+        ),
+        // Messages that name the files and flags.
+        (
+            vec![
+                "plan",
+                "--map",
+                s(&big_map),
+                "--model",
+                mo,
+                "--at",
+                "5,5",
+                "--out",
+                o,
+            ],
+            vec![mo, s(&big_map), "does not cover"],
+        ),
+        (
+            plan(&["--at", "1000,1000"]),
+            vec!["--at 1000,1000", "outside the map"],
+        ),
+        (
+            plan(&["--at", "5,5", "--config", leak(&radius)]),
+            vec!["--at 5,5", s(&radius), "robot_radius"],
+        ),
+        (
+            vec!["learn", "--map", m, "--tracks", bf, "--static", "--out", o],
+            vec![bf, "line 2", "(2000000 bytes)"],
+        ),
+        (
+            vec!["analyze", s(&big_tree), "--engine", "dtmc"],
+            vec![s(&big_tree), "--engine schedule"],
+        ),
+        (
+            vec!["evaluate", "--map", m, "--model", mo, "--out", s(&blocked)],
+            vec![s(&blocked)],
+        ),
+    ];
+    for (args, parts) in &mut cases {
+        let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("case {args:?}\n"));
+        let r = run_limited(args, None);
+        assert_clean_failure(&r, parts);
+        assert!(
+            !r.stderr.contains("help location: help location"),
+            "{}",
+            r.stderr
+        );
+        assert!(
+            r.stderr.len() < 1000,
+            "{args:?}: a long message: {}",
+            r.stderr
+        );
+    }
+    assert!(!out.exists(), "a failed command left {}", out.display());
+    // A byte-order mark in a map YAML is not part of the text.
+    let text = std::fs::read(&map).unwrap();
+    let bom = file("bom.yaml", &[b"\xef\xbb\xbf".as_slice(), &text].concat());
+    let r = run_limited(&["map", "info", s(&bom)], None);
+    assert_eq!(r.code, Some(0), "{r:?}");
 }
