@@ -279,7 +279,7 @@ fn blank_html_columns(html: &str, names: &[&str]) -> String {
 ///
 /// Every other file is hashed as written: `demo --quick` twice, and with
 /// `RAYON_NUM_THREADS=1` and `2`, differs only in these places.
-fn without_timings(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
+pub(crate) fn without_timings(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
     if Path::new(rel).extension().is_some_and(|e| e == "json") {
         let mut v: serde_json::Value =
             serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("{rel}: {e}"));
@@ -291,7 +291,7 @@ fn without_timings(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
         }
         return serde_json::to_vec(&v).unwrap();
     }
-    if rel == "evaluation/results.csv" {
+    if rel == "evaluation/results.csv" || rel == "results.csv" {
         let text = String::from_utf8(bytes).unwrap();
         return drop_csv_column(&text, "plan_ms").into_bytes();
     }
@@ -309,7 +309,7 @@ fn without_timings(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
 }
 
 /// Every file under `dir` as `/`-separated relative paths, sorted.
-fn files_under(dir: &Path) -> Vec<String> {
+pub(crate) fn files_under(dir: &Path) -> Vec<String> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {

@@ -741,3 +741,192 @@ fn hostile_found_cases_fail_cleanly() {
     let r = run_limited(&["map", "info", s(&bom)], None);
     assert_eq!(r.code, Some(0), "{r:?}");
 }
+
+/// The files under `out` (relative paths, hidden ones included) with their bytes, wall-clock
+/// values removed.
+fn snapshot(out: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    if !out.exists() {
+        return std::collections::BTreeMap::new();
+    }
+    crate::demo::files_under(out)
+        .into_iter()
+        .map(|rel| {
+            let bytes = std::fs::read(out.join(&rel)).unwrap();
+            let bytes = crate::demo::without_timings(&rel, bytes);
+            (rel, bytes)
+        })
+        .collect()
+}
+
+/// The entries of `parent` other than `out`, which must all be staging folders of `out`.
+fn leftovers(parent: &Path) -> Vec<String> {
+    let names: Vec<String> = std::fs::read_dir(parent)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "out")
+        .collect();
+    for n in &names {
+        assert!(
+            n.starts_with(".out.staging-") || n.starts_with(".out.old-"),
+            "unexpected {n} beside the output folder"
+        );
+    }
+    names
+}
+
+/// Kill test: with `--out` holding the set written by `a`, runs `b` and `a` alternately into it,
+/// `kills` times, each run killed (SIGKILL) after a seeded random delay within `max_fraction` of
+/// a run's duration; then runs the last command to the end. After every kill `--out` holds
+/// exactly the set it held before or exactly the killed command's set (file lists and bytes,
+/// wall-clock values removed); staging folders may stay after a kill (named `.out.staging-PID`),
+/// and the next complete run removes them. `b`'s set is known from one complete run made first
+/// (when `alternate`) or from the final run.
+fn kill_test(parent: &Path, a: &[String], b: &[String], kills: usize, alternate: bool, seed: u64) {
+    use std::process::{Command, Stdio};
+    let out = parent.join("out");
+    let spawn = |args: &[String]| {
+        Command::new(env!("CARGO_BIN_EXE_person-search"))
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let complete = |args: &[String]| {
+        let t0 = std::time::Instant::now();
+        let status = spawn(args).wait().unwrap();
+        assert!(status.success(), "{args:?}");
+        assert!(
+            leftovers(parent).is_empty(),
+            "a complete run left staging folders"
+        );
+        (snapshot(&out), t0.elapsed())
+    };
+    let mut sets = [None, None];
+    if alternate {
+        sets[1] = Some(complete(b).0);
+    }
+    let (set_a, duration) = complete(a);
+    sets[0] = Some(set_a);
+    // splitmix64: seeded delays, the same in every run of the test.
+    let mut state = seed;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    };
+    // (which set was in --out before, which command was killed, what --out held after)
+    let mut seen = Vec::new();
+    let mut current = 0;
+    let mut kept = 0;
+    for k in 0..kills {
+        let target = if alternate { 1 - current } else { 1 };
+        let mut child = spawn(if target == 0 { a } else { b });
+        std::thread::sleep(duration.mul_f64(0.05 + 0.65 * next()));
+        let _ = child.kill();
+        let _ = child.wait();
+        let after = snapshot(&out);
+        leftovers(parent);
+        if alternate {
+            if Some(&after) == sets[target].as_ref() {
+                current = target;
+            } else {
+                kept += 1;
+                assert!(
+                    Some(&after) == sets[current].as_ref(),
+                    "after kill {k}, --out holds a mix: {:?}",
+                    after.keys().collect::<Vec<_>>()
+                );
+            }
+        } else {
+            seen.push(after);
+        }
+    }
+    if !alternate {
+        sets[1] = Some(complete(b).0);
+        for (k, after) in seen.iter().enumerate() {
+            if Some(after) == sets[0].as_ref() {
+                kept += 1;
+            } else {
+                assert!(
+                    Some(after) == sets[1].as_ref(),
+                    "after kill {k}, --out holds a mix: {:?}",
+                    after.keys().collect::<Vec<_>>()
+                );
+            }
+        }
+    }
+    assert_ne!(
+        sets[0], sets[1],
+        "the two commands must write different sets"
+    );
+    let _ = std::io::Write::write_fmt(
+        &mut std::io::stderr(),
+        format_args!(
+            "{:?}: run {duration:?}, {kept} of {kills} kills kept the set before\n",
+            a[0]
+        ),
+    );
+}
+
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|a| (*a).to_string()).collect()
+}
+
+#[test]
+fn hostile_kills_leave_the_old_or_the_new_plan_and_evaluation() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model, _) = inputs(dir.path());
+    let (m, mo) = (s(&map), s(&model));
+    let plans = dir.path().join("plans");
+    std::fs::create_dir(&plans).unwrap();
+    let o = plans.join("out");
+    let plan = |strategy: &str| {
+        strings(&[
+            "plan",
+            "--map",
+            m,
+            "--model",
+            mo,
+            "--at",
+            "5,5",
+            "--strategy",
+            strategy,
+            "--out",
+            s(&o),
+        ])
+    };
+    kill_test(&plans, &plan("psbt"), &plan("gm"), 8, true, 1);
+    let evals = dir.path().join("evals");
+    std::fs::create_dir(&evals).unwrap();
+    let o = evals.join("out");
+    let evaluate = |seed: &str| {
+        strings(&[
+            "evaluate",
+            "--map",
+            m,
+            "--model",
+            mo,
+            "--starts",
+            "12",
+            "--strategies",
+            "psbt,gm",
+            "--seed",
+            seed,
+            "--out",
+            s(&o),
+        ])
+    };
+    kill_test(&evals, &evaluate("1"), &evaluate("2"), 6, true, 2);
+}
+
+#[test]
+fn hostile_kills_leave_the_old_or_the_new_demo() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("out");
+    let demo = |seed: &str| strings(&["demo", "--quick", "--seed", seed, "--out", s(&o)]);
+    kill_test(dir.path(), &demo("1"), &demo("2"), 2, false, 3);
+}

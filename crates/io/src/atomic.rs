@@ -89,7 +89,10 @@ fn named(path: &Path, what: &str, e: &std::io::Error) -> std::io::Error {
 
 /// Whether a name is a temporary file of [`write_atomic`].
 fn is_temp_file(name: &str) -> bool {
-    name.starts_with(".person-search-") && name.ends_with(".tmp")
+    name.starts_with(".person-search-")
+        && Path::new(name)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("tmp"))
 }
 
 /// Whether process `pid` still runs (`None`: cannot tell on this system).

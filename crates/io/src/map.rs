@@ -17,7 +17,9 @@
 
 use std::path::{Path, PathBuf};
 
-use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid};
+use person_search_core::grid::{
+    GridGeometry, MAX_ORIGIN, MAX_RESOLUTION, MAX_YAW, MIN_RESOLUTION, Occupancy, OccupancyGrid,
+};
 use thiserror::Error;
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
 use yaml_rust2::scanner::Marker;
@@ -254,7 +256,6 @@ fn refuse_anchors(yaml_path: &Path, text: &str) -> Result<(), MapError> {
 
 /// What `resolution` must be, for messages.
 fn resolution_range() -> String {
-    use person_search_core::grid::{MAX_RESOLUTION, MIN_RESOLUTION};
     format!("metres per pixel in [{MIN_RESOLUTION:?}, {MAX_RESOLUTION:?}]")
 }
 
@@ -305,7 +306,6 @@ pub fn read_meta(yaml_path: &Path) -> Result<MapMeta, MapError> {
         }
     };
 
-    use person_search_core::grid::{MAX_ORIGIN, MAX_RESOLUTION, MAX_YAW, MIN_RESOLUTION};
     let resolution = match number(f.get("resolution", "metres per pixel")?) {
         Some(v) if (MIN_RESOLUTION..=MAX_RESOLUTION).contains(&v) => v,
         Some(v) => return Err(f.bad("resolution", resolution_range(), format!("{v:?}"))),
