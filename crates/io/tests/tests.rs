@@ -1,6 +1,7 @@
 //! Integration tests of the file formats (one test binary).
 
 mod datasets;
+mod fuzz;
 mod logs;
 mod map;
 mod model_file;

@@ -570,9 +570,16 @@ fn trials_section(
         .a;
     let mut done = crate::commands::trials::execute(&args)?;
     // The trials read the staging folder; their files name the final one.
-    let (staged, fin) = (out.display().to_string(), demo.out.display().to_string());
     for (_, text) in &mut done.files {
-        *text = text.replace(&staged, &fin);
+        for p in [
+            "world/map.yaml",
+            "model/model_day.json",
+            "world/truth.json",
+            "world/places.json",
+        ] {
+            let staged = out.join(p).display().to_string();
+            *text = text.replace(&staged, &demo.out.join(p).display().to_string());
+        }
     }
     let dir = out.join("trials");
     create_dir(&dir)?;
