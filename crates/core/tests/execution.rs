@@ -12,7 +12,8 @@ use person_search_core::execution::robot::{NavState, Robot, RobotPose};
 use person_search_core::execution::scripted::{Script, ScriptedRobot, traced};
 use person_search_core::execution::sim::{Sight, SimParams, SimWorld, Simulator};
 use person_search_core::execution::trials::{
-    HelpPlace, RunEnd, StartTimes, TrialInputs, TrialParams, run_plan, run_trials, summarize,
+    HelpPlace, RunEnd, StartTimes, TrialInputs, TrialParams, run_plan, run_trials,
+    run_trials_bounded, summarize,
 };
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::{ModelParams, PeopleModel, RateField, TrackPoint};
@@ -854,6 +855,71 @@ fn trials_are_deterministic_whatever_the_thread_count() {
     )
     .unwrap();
     assert_ne!(other.records, one.records);
+}
+
+/// Issue 12: the help contexts (a distance field over the map each) are built a batch at a time
+/// and dropped after their runs; the live count never exceeds the bound, and the results are the
+/// same, bit for bit, as with every (place, bin) context alive at once.
+#[test]
+fn trials_keep_a_bounded_number_of_help_contexts() {
+    let grid = floor();
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let model = floor_model(&grid);
+    let world = SimWorld::new(&grid, &space, Sight::Walls);
+    let people = People::Model(ModelPeople::new(&model, 20.0, Some(world.free_cells())));
+    let planner = PlannerParams::default();
+    let places: Vec<HelpPlace> = [(3.0, 3.0), (15.0, 6.0), (10.0, 5.0)]
+        .iter()
+        .enumerate()
+        .map(|(k, &(x, y))| HelpPlace {
+            name: format!("p{k}"),
+            point: Point::new(x, y),
+        })
+        .collect();
+    let inputs = TrialInputs {
+        world: &world,
+        model: &model,
+        planner: &planner,
+        people: &people,
+        places: &places,
+    };
+    let params = TrialParams {
+        runs: 6,
+        seed: 3,
+        strategies: vec![Strategy::Psbt, Strategy::Gm, Strategy::W],
+        ..TrialParams::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let run = |bound: usize| {
+        pool.install(|| run_trials_bounded(&inputs, &params, &|_, _| {}, bound).unwrap())
+    };
+    // Every float printed exactly (shortest round trip), so equal text is equal bits.
+    let text = |t: &person_search_core::execution::trials::Trials| {
+        format!(
+            "{:?} {:?} {:?} {:?}",
+            t.places, t.records, t.warnings, t.checkpoints
+        )
+    };
+    let (all, peak_all) = run(usize::MAX);
+    // Both observed bins (9 and 10) start runs: 3 places × 2 bins contexts in one batch (alive
+    // at once as far as the threads get to them).
+    assert!((1..=6).contains(&peak_all), "{peak_all}");
+    assert_eq!(all.records.len(), 3 * 6 * 3);
+    assert!(all.records.iter().any(|r| r.bin == 9) && all.records.iter().any(|r| r.bin == 10));
+    for bound in [1, 2, 4] {
+        let (bounded, peak) = run(bound);
+        assert!(
+            (1..=bound).contains(&peak),
+            "bound {bound}: {peak} contexts alive"
+        );
+        assert_eq!(text(&bounded), text(&all), "bound {bound}");
+    }
+    // run_trials: 2 contexts per thread.
+    let default = pool.install(|| run_trials(&inputs, &params, &|_, _| {}).unwrap());
+    assert_eq!(text(&default), text(&all));
 }
 
 #[test]

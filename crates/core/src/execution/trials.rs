@@ -536,8 +536,25 @@ fn start_of(
     (t0, bin)
 }
 
+/// How many help contexts [`run_trials`] keeps alive per worker thread.
+///
+/// A help context holds a distance field over the whole map (a `u32` per cell, and the
+/// completed field once a run needs paths beyond `max_distance`): about 14 MB each on the ATC
+/// map (2800 × 1200 cells). Every place gets one per start bin used, so keeping them all alive
+/// grew with places × start hours (issue 12: 435 contexts, 6.3 GB, for 5 places over 87 hours).
+/// The trials build the contexts of at most `CONTEXTS_PER_THREAD` × threads (place, bin)
+/// pairs at a time, run their jobs and drop them before the next ones: the ceiling is that
+/// many contexts (about 110 MB on ATC with 2 threads), whatever the places and hours.
+pub const CONTEXTS_PER_THREAD: usize = 4;
+
 /// Runs the trials; `progress(done, total)` is called after each run of all strategies at one
 /// start time (from the worker threads).
+///
+/// # Memory
+/// One rate field per start bin used (the size of that bin of the model) and at most
+/// [`CONTEXTS_PER_THREAD`] × threads help contexts (one per (place, bin)) alive at a time: the
+/// (place, bin) pairs are taken in order, a batch at a time, and each batch's contexts are
+/// dropped after its runs (see [`run_trials_bounded`]).
 ///
 /// # Errors
 /// [`TrialError`] for invalid parameters, an unusable help location, or a plan that fails.
@@ -546,6 +563,25 @@ pub fn run_trials(
     params: &TrialParams,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Trials, TrialError> {
+    let live = CONTEXTS_PER_THREAD * rayon::current_num_threads().max(1);
+    run_trials_bounded(inputs, params, progress, live).map(|(trials, _)| trials)
+}
+
+/// [`run_trials`] with at most `max_contexts` (at least 1) help contexts alive at a time; also
+/// returns the largest number that was alive. The records, places and warnings do not depend
+/// on `max_contexts` (nor on the threads): every run's seeds come from (seed, place, run), a
+/// context is a pure function of (place, bin), and the results are collected in run order.
+///
+/// # Errors
+/// As [`run_trials`]: the first error in the same order (rate fields by bin, contexts by
+/// (place, bin), the contexts' plans of `w` by (place, bin), then the runs in run order).
+pub fn run_trials_bounded(
+    inputs: &TrialInputs<'_>,
+    params: &TrialParams,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    max_contexts: usize,
+) -> Result<(Trials, usize), TrialError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let bins = check(params, inputs)?;
     let checkpoints = params.checkpoint_times(inputs.planner.actions.t_max)?;
     let n_places = inputs.places.len();
@@ -556,7 +592,8 @@ pub fn run_trials(
             (p, i, t0, bin)
         })
         .collect();
-    // One rate field per bin used, one help context per (place, bin).
+    // One rate field per bin used, one help context per (place, bin used), built a batch at a
+    // time.
     let used: std::collections::BTreeSet<usize> = jobs.iter().map(|j| j.3).collect();
     let fields: BTreeMap<usize, PlanRates> = used
         .iter()
@@ -569,86 +606,176 @@ pub fn run_trials(
     let keys: Vec<(usize, usize)> = (0..n_places)
         .flat_map(|p| fields.keys().map(move |&b| (p, b)))
         .collect();
-    let contexts: BTreeMap<(usize, usize), HelpContext<'_>> = keys
-        .par_iter()
-        .map(|&(p, b)| {
-            let place = &inputs.places[p];
-            fields[&b]
-                .context(inputs.world.space(), place.point, inputs.planner)
-                .map(|ctx| ((p, b), ctx))
-                .map_err(|cause| TrialError::Help {
-                    name: place.name.clone(),
-                    point: place.point,
-                    cause,
-                })
-        })
-        .collect::<Vec<_>>()
-        .into_iter()
-        // The first error in place order, whatever the threads did.
-        .collect::<Result<_, _>>()?;
-    // The help contexts' warnings (a help location moved into free space, a bin without
-    // admissible cells), once each; the plan of `w` carries exactly those.
+    // The jobs of each (place, bin), in run order.
+    let mut jobs_of: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (j, &(p, _, _, bin)) in jobs.iter().enumerate() {
+        jobs_of.entry((p, bin)).or_default().push(j);
+    }
+    let live = AtomicUsize::new(0);
+    let peak = AtomicUsize::new(0);
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
+    let mut per_job: Vec<Option<Result<Vec<RunRecord>, TrialError>>> =
+        (0..total).map(|_| None).collect();
     let mut warnings: Vec<String> = Vec::new();
-    for (&(p, bin), ctx) in &contexts {
-        let plan = ctx.plan(Strategy::W, 0).map_err(|cause| TrialError::Plan {
-            place: inputs.places[p].name.clone(),
-            run: 0,
-            strategy: Strategy::W,
-            cause,
-        })?;
-        for w in plan.warnings {
-            let w = if w.contains(&format!("time bin {bin}")) {
-                format!("{}: {w}", inputs.places[p].name)
-            } else {
-                format!("{} (bin {bin}): {w}", inputs.places[p].name)
+    let mut helps: Vec<Option<Point>> = vec![None; n_places];
+    // The first failing plan of `w`: reported unless a later context fails.
+    let mut w_error: Option<TrialError> = None;
+    for batch in keys.chunks(max_contexts.max(1)) {
+        let skip_runs = w_error.is_some();
+        // Each (place, bin) of the batch: its context, its plan of `w` and its runs (in
+        // parallel, and the runs of one context too); the context is dropped at the end.
+        let outs: Vec<Result<KeyOut, TrialError>> = batch
+            .par_iter()
+            .map(|&(p, b)| {
+                let place = &inputs.places[p];
+                let ctx = fields[&b]
+                    .context(inputs.world.space(), place.point, inputs.planner)
+                    .map_err(|cause| TrialError::Help {
+                        name: place.name.clone(),
+                        point: place.point,
+                        cause,
+                    })?;
+                let ctx = Counted::new(ctx, &live, &peak);
+                let w = ctx
+                    .ctx
+                    .plan(Strategy::W, 0)
+                    .map(|plan| plan.warnings)
+                    .map_err(|cause| TrialError::Plan {
+                        place: place.name.clone(),
+                        run: 0,
+                        strategy: Strategy::W,
+                        cause,
+                    });
+                let runs = if skip_runs || w.is_err() {
+                    Vec::new()
+                } else {
+                    jobs_of
+                        .get(&(p, b))
+                        .map_or(&[][..], Vec::as_slice)
+                        .par_iter()
+                        .map_init(PathCache::default, |cache, &j| {
+                            let (p, i, t0, bin) = jobs[j];
+                            let out = run_job(
+                                inputs,
+                                params,
+                                &checkpoints,
+                                &ctx.ctx,
+                                cache,
+                                p,
+                                i,
+                                t0,
+                                bin,
+                            );
+                            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                            progress(d, total);
+                            (j, out)
+                        })
+                        .collect()
+                };
+                Ok(KeyOut {
+                    help: ctx.ctx.help(),
+                    w,
+                    runs,
+                })
+            })
+            .collect();
+        for (&(p, bin), out) in batch.iter().zip(outs) {
+            // The first error in place order, whatever the threads did (earlier batches had
+            // none).
+            let out = out?;
+            if w_error.is_some() {
+                // The result is an error; only a later context's error could replace it.
+                continue;
+            }
+            // The help contexts' warnings (a help location moved into free space, a bin without
+            // admissible cells), once each; the plan of `w` carries exactly those.
+            let plan_warnings = match out.w {
+                Ok(w) => w,
+                Err(e) => {
+                    w_error = Some(e);
+                    continue;
+                }
             };
-            let w = w.replace(
-                &format!(" (bin {bin}): the help location"),
-                ": the help location",
-            );
-            if !warnings.contains(&w) {
-                warnings.push(w);
+            helps[p].get_or_insert(out.help);
+            for w in plan_warnings {
+                let w = if w.contains(&format!("time bin {bin}")) {
+                    format!("{}: {w}", inputs.places[p].name)
+                } else {
+                    format!("{} (bin {bin}): {w}", inputs.places[p].name)
+                };
+                let w = w.replace(
+                    &format!(" (bin {bin}): the help location"),
+                    ": the help location",
+                );
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+            for (j, r) in out.runs {
+                per_job[j] = Some(r);
             }
         }
+    }
+    if let Some(e) = w_error {
+        return Err(e);
     }
     let places = inputs
         .places
         .iter()
-        .enumerate()
-        .map(|(p, place)| {
-            let ctx = contexts
-                .range((p, 0)..=(p, usize::MAX))
-                .next()
-                .map(|(_, c)| c)
-                .expect("one context per place and bin");
-            HelpPlace {
-                name: place.name.clone(),
-                point: ctx.help(),
-            }
-        })
-        .collect();
-    let total = jobs.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let per_job: Vec<Result<Vec<RunRecord>, TrialError>> = jobs
-        .par_iter()
-        .map_init(PathCache::default, |cache, &(p, i, t0, bin)| {
-            let ctx = &contexts[&(p, bin)];
-            let out = run_job(inputs, params, &checkpoints, ctx, cache, p, i, t0, bin);
-            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(d, total);
-            out
+        .zip(helps)
+        .map(|(place, help)| HelpPlace {
+            name: place.name.clone(),
+            point: help.expect("one context per place and bin"),
         })
         .collect();
     let mut records = Vec::with_capacity(total * params.strategies.len());
     for r in per_job {
-        records.extend(r?);
+        records.extend(r.expect("every job ran")?);
     }
-    Ok(Trials {
-        places,
-        records,
-        warnings,
-        checkpoints,
-    })
+    Ok((
+        Trials {
+            places,
+            records,
+            warnings,
+            checkpoints,
+        },
+        peak.load(Ordering::Relaxed),
+    ))
+}
+
+/// What one (place, bin) of [`run_trials_bounded`] gives.
+struct KeyOut {
+    help: Point,
+    /// The warnings of the context's plan of `w`.
+    w: Result<Vec<String>, TrialError>,
+    /// Its runs: (job index, records).
+    runs: Vec<(usize, Result<Vec<RunRecord>, TrialError>)>,
+}
+
+/// A help context counted while it is alive (for [`run_trials_bounded`]'s bound).
+struct Counted<'c, 'a> {
+    ctx: HelpContext<'a>,
+    live: &'c std::sync::atomic::AtomicUsize,
+}
+
+impl<'c, 'a> Counted<'c, 'a> {
+    fn new(
+        ctx: HelpContext<'a>,
+        live: &'c std::sync::atomic::AtomicUsize,
+        peak: &std::sync::atomic::AtomicUsize,
+    ) -> Self {
+        use std::sync::atomic::Ordering;
+        let now = live.fetch_add(1, Ordering::SeqCst) + 1;
+        peak.fetch_max(now, Ordering::SeqCst);
+        Counted { ctx, live }
+    }
+}
+
+impl Drop for Counted<'_, '_> {
+    fn drop(&mut self) {
+        self.live.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
+    }
 }
 
 fn run_job(
