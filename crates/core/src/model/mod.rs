@@ -243,8 +243,15 @@ pub const MAX_BINS: usize = 1 << 20;
 pub const MAX_MODEL_VALUES: usize = 1 << 24;
 
 /// The most cell-bin values a model with a found-person layer may have: 2^22 (the layer keeps
-/// 19 numbers per cell and bin, so it takes at most 608 MiB).
+/// 19 numbers per cell and bin, so it takes at most 608 MiB; while learning it, the learner
+/// also keeps the counts of the log's two halves, three times that).
 pub const MAX_FOUND_VALUES: usize = 1 << 22;
+
+/// Cells × bins of a `width` × `height` grid with `bins` bins, when over `limit`.
+fn over_budget(width: usize, height: usize, bins: usize, limit: usize) -> Option<u128> {
+    let values = width as u128 * height as u128 * bins as u128;
+    (values > limit as u128).then_some(values)
+}
 
 /// Checks cells × bins against [`MAX_FOUND_VALUES`] before a found-person layer is learned or
 /// read.
@@ -252,16 +259,15 @@ pub const MAX_FOUND_VALUES: usize = 1 << 22;
 /// # Errors
 /// [`ModelError::TooLargeFound`].
 pub fn check_found_size(width: usize, height: usize, bins: usize) -> Result<(), ModelError> {
-    let values = width as u128 * height as u128 * bins as u128;
-    if values > MAX_FOUND_VALUES as u128 {
-        return Err(ModelError::TooLargeFound {
+    match over_budget(width, height, bins, MAX_FOUND_VALUES) {
+        Some(values) => Err(ModelError::TooLargeFound {
             width,
             height,
             bins,
             values,
-        });
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Checks cells × bins against [`MAX_MODEL_VALUES`] before anything is allocated.
@@ -269,16 +275,15 @@ pub fn check_found_size(width: usize, height: usize, bins: usize) -> Result<(), 
 /// # Errors
 /// [`ModelError::TooLarge`].
 pub fn check_model_size(width: usize, height: usize, bins: usize) -> Result<(), ModelError> {
-    let values = width as u128 * height as u128 * bins as u128;
-    if values > MAX_MODEL_VALUES as u128 {
-        return Err(ModelError::TooLarge {
+    match over_budget(width, height, bins, MAX_MODEL_VALUES) {
+        Some(values) => Err(ModelError::TooLarge {
             width,
             height,
             bins,
             values,
-        });
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 impl TimeBins {
