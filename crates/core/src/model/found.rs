@@ -169,9 +169,11 @@ pub struct FoundLayer {
     search_dispersion: Vec<f64>,
     /// Per bin: the fitted priors (derived from the counts, not stored).
     priors: Vec<Priors>,
-    /// Neighbour cells (centres within r, the cell itself excluded), once the grid is known
-    /// ([`Self::localize`]); empty before.
-    neighbours: Vec<Vec<u32>>,
+    /// The grid, once known ([`Self::localize`]): a cell's neighbours are the cells whose
+    /// centres lie within r of its centre, the cell itself excluded. They are visited row by
+    /// row when needed, not stored: stored lists take cells × πr²/cell² entries (5 GB for a
+    /// 100 m square at 0.1 m cells).
+    geometry: Option<GridGeometry>,
     /// Per (bin, cell): the local prior mean rates for waiting and per heading for searching
     /// (derived; empty before [`Self::localize`]).
     local: Vec<LocalMeans>,
@@ -265,7 +267,7 @@ impl FoundLayer {
             dispersion: vec![0.0; bins],
             search_dispersion: vec![0.0; bins],
             priors: Vec::new(),
-            neighbours: Vec::new(),
+            geometry: None,
             local: Vec::new(),
             local_shapes: Vec::new(),
             learned_shapes: None,
@@ -326,54 +328,58 @@ impl FoundLayer {
     /// If the geometry does not have one cell per count.
     pub fn localize(&mut self, geometry: &GridGeometry) {
         assert_eq!(geometry.len(), self.cells, "one count per cell");
-        let r = self.params.detection_radius;
-        self.neighbours = (0..self.cells)
-            .map(|c| {
-                let mut out = Vec::new();
-                super::field::for_each_disc_row(
-                    geometry,
-                    geometry.index_centre(c),
-                    r,
-                    |j, lo, hi| {
-                        for k in j * geometry.width() + lo..=j * geometry.width() + hi {
-                            if k != c {
-                                out.push(k as u32);
-                            }
-                        }
-                    },
-                );
-                out
-            })
-            .collect();
+        self.geometry = Some(*geometry);
         self.fit_local();
     }
 
     fn fit_local(&mut self) {
-        if self.neighbours.is_empty() {
+        let Some(geometry) = self.geometry else {
             self.local.clear();
             return;
-        }
+        };
+        let (r, width) = (self.params.detection_radius, geometry.width());
         let p = self.params;
         let mut local = Vec::with_capacity(self.bins * self.cells);
+        let mut near = vec![false; self.cells];
         for b in 0..self.bins {
             let pr = self.priors[b];
             let counts = &self.counts[b * self.cells..(b + 1) * self.cells];
+            // Only cells with an exposed cell within r add anything to a neighbourhood sum; the
+            // others' sums are exactly 0. Marking the cells within r + 2 cells of every exposed
+            // cell (the margin covers rounding in the disc test) makes the sums cost
+            // O(exposed cells × disc) instead of O(cells × disc), with the same bits.
+            near.fill(false);
+            let margin = r + 2.0 * geometry.resolution();
+            for (k, x) in counts.iter().enumerate() {
+                let exposed = x.wait_exposure > 0.0 || x.search_exposure.iter().any(|&e| e > 0.0);
+                if exposed {
+                    let centre = geometry.index_centre(k);
+                    super::field::for_each_disc_row(&geometry, centre, margin, |j, lo, hi| {
+                        near[j * width + lo..=j * width + hi].fill(true);
+                    });
+                }
+            }
             for c in 0..self.cells {
                 let (mut wn, mut we) = (0.0, 0.0);
                 let (mut sn, mut se) = ([0.0; HEADINGS], [0.0; HEADINGS]);
-                for &k in &self.neighbours[c] {
-                    let x = &counts[k as usize];
-                    if x.wait_exposure >= p.min_exposure && x.wait_exposure > 0.0 {
-                        wn += x.wait_n;
-                        we += (x.wait_exposure - x.wait_present).max(0.0);
-                    }
-                    for d in 0..HEADINGS {
-                        if x.search_exposure[d] >= p.min_exposure && x.search_exposure[d] > 0.0 {
-                            sn[d] += x.search_n[d];
-                            se[d] += x.search_exposure[d];
+                let centre = geometry.index_centre(c);
+                let rows = if near[c] { r } else { -1.0 };
+                super::field::for_each_disc_row(&geometry, centre, rows, |j, lo, hi| {
+                    for k in (j * width + lo..=j * width + hi).filter(|&k| k != c) {
+                        let x = &counts[k];
+                        if x.wait_exposure >= p.min_exposure && x.wait_exposure > 0.0 {
+                            wn += x.wait_n;
+                            we += (x.wait_exposure - x.wait_present).max(0.0);
+                        }
+                        for d in 0..HEADINGS {
+                            if x.search_exposure[d] >= p.min_exposure && x.search_exposure[d] > 0.0
+                            {
+                                sn[d] += x.search_n[d];
+                                se[d] += x.search_exposure[d];
+                            }
                         }
                     }
-                }
+                });
                 let (wa, wb) = pr.wait;
                 let (sa, sb) = pr.search;
                 local.push(LocalMeans {
@@ -635,7 +641,7 @@ impl FoundLayer {
             dispersion: vec![0.0; bins],
             search_dispersion: vec![0.0; bins],
             priors: Vec::new(),
-            neighbours: Vec::new(),
+            geometry: None,
             local: Vec::new(),
             local_shapes: Vec::new(),
             learned_shapes: None,

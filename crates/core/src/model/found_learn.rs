@@ -448,7 +448,14 @@ fn count(
     let mut visits: Vec<Vec<f64>> = vec![Vec::new(); g.len()];
     let stitched = f.join_gap > 0.0;
     let w = g.width();
-    for tr in &tracks {
+    // Membership marks instead of searching lists (a disc holds πr²/cell² cells): `seen_at[c]`
+    // is the number of the last sample that saw cell c, `visited_by[c]` / `arrived_by[c]` the
+    // number (from 1) of the last track that came into view of / arrived at it.
+    let mut seen_at: Vec<u64> = vec![0; g.len()];
+    let mut sample_no: u64 = 0;
+    let mut visited_by: Vec<u32> = vec![0; g.len()];
+    let mut arrived_by: Vec<u32> = vec![0; g.len()];
+    for (tr, track_no) in tracks.iter().zip(1u32..) {
         // Open runs: cell -> (start sample, last visible sample).
         let mut open: HashMap<usize, (i64, i64)> = HashMap::new();
         let mut seen: Vec<usize> = Vec::new();
@@ -460,31 +467,33 @@ fn count(
         // are the people, as in a replay) a track may begin anywhere. Every run counts as
         // presence.
         let first = tr.points.iter().flatten().next().copied();
-        let mut arrived: Vec<usize> = Vec::new();
-        let mut visited: Vec<usize> = Vec::new();
         let mut close = |c: usize, (a, b): (i64, i64)| {
             let (start, last) = (a as f64 * dt, b as f64 * dt);
             if last - start + eps >= tau {
-                let entered = !arrived.contains(&c)
+                let entered = arrived_by[c] != track_no
                     && (!stitched || first.is_none_or(|p| p.distance_sq(g.index_centre(c)) > r2));
-                arrived.push(c);
+                arrived_by[c] = track_no;
                 on[c].push((start + tau, last, entered));
             }
         };
         for m in tr.first..=tr.last() {
             seen.clear();
+            sample_no += 1;
             if let Some(x) = tr.at(m) {
                 for_each_disc_row(&g, x, r, |j, lo, hi| {
                     for c in j * w + lo..=j * w + hi {
                         if s.free[c] && s.sight.line_of_sight(g.index_centre(c), x) {
                             seen.push(c);
+                            seen_at[c] = sample_no;
                         }
                     }
                 });
             }
             let mut ended: Vec<(usize, (i64, i64))> = open
                 .iter()
-                .filter(|(c, run)| !seen.contains(c) && (m - run.1) as f64 * dt > f.flicker + eps)
+                .filter(|&(&c, run)| {
+                    seen_at[c] != sample_no && (m - run.1) as f64 * dt > f.flicker + eps
+                })
                 .map(|(&c, &run)| (c, run))
                 .collect();
             ended.sort_unstable();
@@ -493,8 +502,8 @@ fn count(
                 close(c, run);
             }
             for &c in &seen {
-                if !visited.contains(&c) {
-                    visited.push(c);
+                if visited_by[c] != track_no {
+                    visited_by[c] = track_no;
                     visits[c].push(m as f64 * dt);
                 }
                 open.entry(c).and_modify(|run| run.1 = m).or_insert((m, m));

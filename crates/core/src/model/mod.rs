@@ -196,7 +196,7 @@ pub enum ModelError {
     /// The grid and bins are over the found layer's budget [`MAX_FOUND_VALUES`].
     #[error(
         "a grid of {width} x {height} cells with {bins} time bins has {values} cell-bin values \
-         (expected at most {MAX_FOUND_VALUES} = 2^22 with a found-person layer: use larger \
+         (expected at most {MAX_FOUND_VALUES} = 2^20 with a found-person layer: use larger \
          cells, longer bins or no found layer)"
     )]
     TooLargeFound {
@@ -242,10 +242,12 @@ pub const MAX_BINS: usize = 1 << 20;
 /// 256 MiB, whatever a flag or a file asks for.
 pub const MAX_MODEL_VALUES: usize = 1 << 24;
 
-/// The most cell-bin values a model with a found-person layer may have: 2^22 (the layer keeps
-/// 19 numbers per cell and bin, so it takes at most 608 MiB; while learning it, the learner
-/// also keeps the counts of the log's two halves, three times that).
-pub const MAX_FOUND_VALUES: usize = 1 << 22;
+/// The most cell-bin values a model with a found-person layer may have: 2^20. The layer
+/// keeps 19 counts and, once localized, 18 local prior means per cell and bin (296 bytes:
+/// 296 MiB at the budget); while learning, the learner also keeps the layers of the log's two
+/// halves, three times that, and 192 bytes per cell for the search passes: about 1.1 GiB
+/// in all, under a 2 GiB memory limit. A 1 m grid with 24 hourly bins fits 43,000 m² of floor.
+pub const MAX_FOUND_VALUES: usize = 1 << 20;
 
 /// Cells × bins of a `width` × `height` grid with `bins` bins, when over `limit`.
 fn over_budget(width: usize, height: usize, bins: usize, limit: usize) -> Option<u128> {
