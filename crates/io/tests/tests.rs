@@ -2,6 +2,7 @@
 
 mod datasets;
 mod fuzz;
+mod fuzz_corpus;
 mod logs;
 mod map;
 mod model_file;
