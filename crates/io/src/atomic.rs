@@ -9,8 +9,10 @@
 //! rename (on Linux an atomic exchange with the old folder, which is then deleted; elsewhere
 //! two renames through `.NAME.old-PID`). Before any work it checks that `OUT` is a folder or
 //! absent and that the staging folder can be created beside it (so an unwritable `--out` fails
-//! at once). Files in `OUT` that the command does not write are kept (hard-linked into the new
-//! folder); a folder or special file there that the command does not write is refused. After an
+//! at once). Entries of `OUT` that the command does not write are kept: files are hard-linked
+//! into the new folder and folders recreated there with their files hard-linked, so the old set
+//! stays whole until the swap (a results folder a user put inside an output folder survives the
+//! next run; nothing is copied). After an
 //! error the staging folder is removed; after a kill (SIGKILL) it may stay, and the next command
 //! writing beside it deletes every `.NAME.staging-PID` and `.NAME.old-PID` whose process is gone.
 
@@ -110,9 +112,8 @@ impl OutputDir {
     /// `owned` (file or folder names).
     ///
     /// # Errors
-    /// `out` is not a folder name, exists and is not a folder (or is a symbolic link), holds a
-    /// folder or special file the command does not write, or the staging folder cannot be
-    /// created beside it. Every message names `out`.
+    /// `out` is not a folder name, exists and is not a folder (or is a symbolic link), or the
+    /// staging folder cannot be created beside it. Every message names `out`.
     pub fn begin(out: &Path, owned: &[&str]) -> std::io::Result<Self> {
         let invalid = |reason: String| {
             std::io::Error::new(
@@ -146,25 +147,7 @@ impl OutputDir {
             Ok(m) if !m.is_dir() => {
                 return Err(invalid("exists and is not a folder".into()));
             }
-            Ok(_) => {
-                for entry in std::fs::read_dir(out).map_err(|e| named(out, "cannot read", &e))? {
-                    let entry = entry.map_err(|e| named(out, "cannot read", &e))?;
-                    let n = entry.file_name().to_string_lossy().into_owned();
-                    if owned.contains(&n.as_str()) || is_temp_file(&n) {
-                        continue;
-                    }
-                    let t = entry
-                        .file_type()
-                        .map_err(|e| named(&entry.path(), "cannot read", &e))?;
-                    if !(t.is_file() || t.is_symlink()) {
-                        return Err(invalid(format!(
-                            "holds `{n}`, a folder or special file this command does not write \
-                             (expected a new folder, an empty one or an earlier output of the \
-                             same command)"
-                        )));
-                    }
-                }
-            }
+            Ok(_) => {}
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(named(out, "cannot read", &e)),
         }
@@ -236,7 +219,7 @@ impl OutputDir {
     }
 
     /// Hard-links the files of `out` that this command does not write into the staging folder,
-    /// so that they survive the replacement.
+    /// and recreates its folders there the same way, so that they survive the replacement.
     fn carry_foreign(&self) -> std::io::Result<()> {
         for entry in
             std::fs::read_dir(&self.out).map_err(|e| named(&self.out, "cannot read", &e))?
@@ -250,11 +233,41 @@ impl OutputDir {
             if std::fs::symlink_metadata(&target).is_ok() {
                 continue;
             }
-            std::fs::hard_link(entry.path(), &target)
-                .map_err(|e| named(&entry.path(), "cannot keep the file", &e))?;
+            link_tree(&entry.path(), &target)?;
         }
         Ok(())
     }
+}
+
+/// Recreates `from` at `to`: files (and special files) hard-linked, folders created and filled
+/// the same way, symbolic links copied as links.
+fn link_tree(from: &Path, to: &Path) -> std::io::Result<()> {
+    let t = std::fs::symlink_metadata(from)
+        .map_err(|e| named(from, "cannot read", &e))?
+        .file_type();
+    if t.is_dir() {
+        std::fs::create_dir(to).map_err(|e| named(to, "cannot create the folder", &e))?;
+        for entry in std::fs::read_dir(from).map_err(|e| named(from, "cannot read", &e))? {
+            let entry = entry.map_err(|e| named(from, "cannot read", &e))?;
+            link_tree(&entry.path(), &to.join(entry.file_name()))?;
+        }
+        Ok(())
+    } else if t.is_symlink() {
+        copy_symlink(from, to)
+    } else {
+        std::fs::hard_link(from, to).map_err(|e| named(from, "cannot keep the file", &e))
+    }
+}
+
+#[cfg(unix)]
+fn copy_symlink(from: &Path, to: &Path) -> std::io::Result<()> {
+    let target = std::fs::read_link(from).map_err(|e| named(from, "cannot read", &e))?;
+    std::os::unix::fs::symlink(target, to).map_err(|e| named(from, "cannot keep the link", &e))
+}
+
+#[cfg(not(unix))]
+fn copy_symlink(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::hard_link(from, to).map_err(|e| named(from, "cannot keep the file", &e))
 }
 
 impl Drop for OutputDir {
@@ -363,10 +376,23 @@ mod tests {
         drop(o);
         assert_eq!(std::fs::read(out.join("a.txt")).unwrap(), b"2");
         assert_eq!(listing(dir.path()), ["out"]);
-        // A foreign folder is refused; so is a file given as the folder.
-        std::fs::create_dir(out.join("sub")).unwrap();
-        let e = OutputDir::begin(&out, &owned).unwrap_err();
-        assert!(e.to_string().contains("`sub`"), "{e}");
+        // A foreign folder is kept with what it holds (links included); a file given as the
+        // folder is refused.
+        std::fs::create_dir_all(out.join("sub/deeper")).unwrap();
+        std::fs::write(out.join("sub/deeper/runs.csv"), "kept").unwrap();
+        #[cfg(unix)]
+        std::os::unix::fs::symlink("deeper/runs.csv", out.join("sub/link")).unwrap();
+        let o = OutputDir::begin(&out, &owned).unwrap();
+        write_atomic(&o.path().join("a.txt"), b"4").unwrap();
+        o.commit().unwrap();
+        assert_eq!(listing(&out), ["a.txt", "notes.md", "sub"]);
+        assert_eq!(
+            std::fs::read(out.join("sub/deeper/runs.csv")).unwrap(),
+            b"kept"
+        );
+        #[cfg(unix)]
+        assert_eq!(std::fs::read(out.join("sub/link")).unwrap(), b"kept");
+        assert_eq!(listing(dir.path()), ["out"]);
         let e = OutputDir::begin(&out.join("a.txt"), &owned).unwrap_err();
         assert!(e.to_string().contains("not a folder"), "{e}");
     }
