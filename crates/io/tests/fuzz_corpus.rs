@@ -79,7 +79,7 @@ fn model_corpus_is_read_or_refused() {
 fn tree_corpus_is_read_or_refused() {
     check("tree", |p| {
         let t = text(p);
-        person_search_io::json::check_unique_keys(&t).map_err(|e| e.to_string())?;
+        person_search_io::json::check_unique_keys(&t)?;
         person_search_sbt::json::parse_tree(&t)
             .map(|_| ())
             .map_err(|e| e.to_string())

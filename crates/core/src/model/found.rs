@@ -359,11 +359,11 @@ impl FoundLayer {
                     });
                 }
             }
-            for c in 0..self.cells {
+            for (c, &is_near) in near.iter().enumerate().take(self.cells) {
                 let (mut wn, mut we) = (0.0, 0.0);
                 let (mut sn, mut se) = ([0.0; HEADINGS], [0.0; HEADINGS]);
                 let centre = geometry.index_centre(c);
-                let rows = if near[c] { r } else { -1.0 };
+                let rows = if is_near { r } else { -1.0 };
                 super::field::for_each_disc_row(&geometry, centre, rows, |j, lo, hi| {
                     for k in (j * width + lo..=j * width + hi).filter(|&k| k != c) {
                         let x = &counts[k];

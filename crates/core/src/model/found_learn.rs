@@ -481,11 +481,11 @@ fn count(
             sample_no += 1;
             if let Some(x) = tr.at(m) {
                 for_each_disc_row(&g, x, r, |j, lo, hi| {
-                    for c in j * w + lo..=j * w + hi {
-                        if s.free[c] && s.sight.line_of_sight(g.index_centre(c), x) {
-                            seen.push(c);
-                            seen_at[c] = sample_no;
-                        }
+                    let row = (j * w + lo..=j * w + hi)
+                        .filter(|&c| s.free[c] && s.sight.line_of_sight(g.index_centre(c), x));
+                    for c in row {
+                        seen.push(c);
+                        seen_at[c] = sample_no;
                     }
                 });
             }
