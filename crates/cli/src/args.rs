@@ -8,41 +8,60 @@ use clap::{Args, Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "person-search", version, about, long_about = None)]
 pub struct Cli {
+    /// Print no summaries and no progress: only errors, warnings and what --json asks for.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
 }
 
-/// The subcommands.
+/// The subcommands, in pipeline order: data in, the model, plans, their evaluation.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The whole pipeline on the built-in demo world, with an HTML report (index.html).
     Demo(crate::commands::demo::DemoArgs),
+    /// The built-in demo world alone: a university ground floor, its people and a patrolling
+    /// robot's logs.
+    #[command(subcommand)]
+    World(crate::commands::world::WorldCommand),
+    /// Import data: public datasets (ETH/UCY, Edinburgh, the ATC rate grid) or a robot's ROS bag.
+    #[command(subcommand)]
+    Import(crate::commands::import::ImportCommand),
     /// Inspect ROS map_server maps, or make one from people tracks.
     #[command(subcommand)]
     Map(MapCommand),
-    /// Analyse a behavior tree of SBT tuples: success and failure probability over time, mean times.
-    Analyze(crate::commands::analyze::AnalyzeArgs),
-    /// Learn the people occurrence model from robot logs (or a fixed sensor's tracks).
+    /// Learn the people model from robot logs (or a fixed sensor's tracks).
     Learn(crate::commands::learn::LearnArgs),
-    /// Import a public dataset: ETH/UCY or Edinburgh tracks, or the ATC rate grid.
+    /// Inspect a people model: info, query a point, render a heat map.
     #[command(subcommand)]
-    Import(crate::commands::import::ImportCommand),
+    Model(crate::commands::model::ModelCommand),
     /// Plan the search tree for a help location: tree.xml (BehaviorTree.CPP), plan.json, plan.svg.
     Plan(crate::commands::plan::PlanArgs),
+    /// Analyse a behavior tree (tree JSON or plan.json): success and failure probability over
+    /// time, mean times.
+    Analyze(crate::commands::analyze::AnalyzeArgs),
     /// Compare the strategies from many start poses under the model (paper Fig. 5 and 6).
     Evaluate(crate::commands::evaluate::EvaluateArgs),
     /// Simulated field trials: every strategy plans online and runs K times per help location
     /// (paper Table I, Fig. 8 and 9): runs.csv, table.json, table.md, time.svg.
     Trials(crate::commands::trials::TrialsArgs),
-    /// Print the default configuration (TOML) to start a config file from.
-    Config,
-    /// Inspect a people model: info, query a point, render a heat map.
-    #[command(subcommand)]
-    Model(crate::commands::model::ModelCommand),
-    /// The built-in demo world: a university ground floor, its people and a patrolling robot.
-    #[command(subcommand)]
-    World(crate::commands::world::WorldCommand),
+    /// Print the configuration (TOML, commented): the defaults, or what --config and the flags
+    /// give.
+    Config(ConfigArgs),
+}
+
+/// `person-search config`
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    /// A configuration file to start from (default: the defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Every configuration key as a flag (alpha0, beta0, confirm_time, detection_radius, dt,
+    /// l_fail and speed with their section as prefix: --found-speed, --planner-speed, …).
+    #[command(flatten)]
+    pub settings:
+        crate::shared::config_flags::ConfigFlags<crate::shared::config_flags::AllSections>,
 }
 
 /// `person-search map ...`

@@ -6,6 +6,7 @@
 //! [`std::io::ErrorKind::BrokenPipe`], which `main` turns into a quiet exit with status 0.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -22,6 +23,25 @@ pub fn json_text<T: Serialize>(value: &T) -> Result<String> {
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     person_search_io::atomic::write_atomic(path, json_text(value)?.as_bytes())?;
     Ok(())
+}
+
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+/// `--quiet`: from now on [`outln!`](crate::outln) prints nothing and progress bars stay hidden
+/// (errors, warnings and what [`out!`](crate::out) prints, such as `--json` output, remain).
+pub fn set_quiet(quiet: bool) {
+    QUIET.store(quiet, Ordering::Relaxed);
+}
+
+/// Whether `--quiet` was given.
+pub fn quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
+/// Whether a progress bar should be drawn: standard error is a terminal and not `--quiet`.
+pub fn show_progress() -> bool {
+    use std::io::IsTerminal as _;
+    !quiet() && std::io::stderr().is_terminal()
 }
 
 /// Writes formatted text to standard output, returning any I/O error.
@@ -52,14 +72,19 @@ macro_rules! out {
 }
 
 /// Like `println!`, but returns the write error from the enclosing function (which must return
-/// `anyhow::Result`).
+/// `anyhow::Result`); prints nothing under `--quiet` (a command's summary, not its result).
 #[macro_export]
 macro_rules! outln {
     () => {
-        $crate::out!("\n")
+        if !$crate::output::quiet() {
+            $crate::out!("\n")
+        }
     };
     ($($arg:tt)*) => {
-        if let Err(e) = $crate::output::write_stdout(format_args!("{}\n", format_args!($($arg)*))) {
+        if !$crate::output::quiet()
+            && let Err(e) =
+                $crate::output::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+        {
             return Err(e.into());
         }
     };

@@ -39,7 +39,7 @@ pub fn btcpp_available() -> bool {
         let _ = writeln!(
             std::io::stderr(),
             "SKIP btcpp conformance: python3 with behaviortreepy not found \
-             (pip install behaviortreepy)"
+             (pip install behaviortreepy==0.1.4, the version .ci/run installs)"
         );
     }
     ok

@@ -404,11 +404,11 @@ fn demo_passes_its_layer_and_objective_flags_to_every_stage_and_refuses_bad_ones
     for (args, parts) in [
         (
             &["--rates", "bogus"][..],
-            &["--rates", "auto, found or occurrence"][..],
+            &["--rates", "possible values: auto, found, occurrence"][..],
         ),
         (
             &["--objective", "fast"][..],
-            &["--objective", "time, p-success or deadline"][..],
+            &["--objective", "possible values: time, p-success, deadline"][..],
         ),
         (&["--deadline", "900"][..], &["--deadline 900", "t_max"][..]),
     ] {

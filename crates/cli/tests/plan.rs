@@ -390,7 +390,14 @@ fn found_layer_bad_inputs_fail_cleanly() {
         o,
         &["--at", "3,5", "--rates", "sometimes"],
     ));
-    assert_clean_failure(&r, &["--rates", "sometimes", "auto, found or occurrence"]);
+    assert_clean_failure(
+        &r,
+        &[
+            "--rates",
+            "sometimes",
+            "possible values: auto, found, occurrence",
+        ],
+    );
     assert!(!out.exists());
     // learn: a short track log over the floor.
     let tracks = dir.path().join("tracks.csv");
@@ -506,7 +513,14 @@ fn psbt_opt_plans_record_their_objective_and_bad_objectives_fail_cleanly() {
         o,
         &["--at", "3,5", "--objective", "fast"],
     ));
-    assert_clean_failure(&r, &["--objective", "fast", "time, p-success or deadline"]);
+    assert_clean_failure(
+        &r,
+        &[
+            "--objective",
+            "fast",
+            "possible values: time, p-success, deadline",
+        ],
+    );
     let r = run(&plan_args(m, mo, o, &["--at", "3,5", "--deadline", "300"]));
     assert_clean_failure(&r, &["--deadline", "300"]);
     let r = run(&plan_args(m, mo, o, &["--at", "3,5", "--deadline", "-1"]));

@@ -682,7 +682,7 @@ fn trials_refuse_bad_input_without_writing_anything() {
                 "--strategies",
                 "psbt,xx",
             ]),
-            vec!["unknown strategy \"xx\""],
+            vec!["invalid value 'xx' for '--strategies"],
         ),
         (
             base(&["--map", m, "--model", md, "--calibration", "--at", "3;3"]),
@@ -714,7 +714,7 @@ fn trials_refuse_bad_input_without_writing_anything() {
                 "--sight",
                 "x",
             ]),
-            vec!["--sight \"x\""],
+            vec!["invalid value 'x' for '--sight", "walls, all, none"],
         ),
         (
             base(&[

@@ -54,7 +54,13 @@ fn world_demo_refuses_bad_flags() {
         args.extend(flags);
         assert_clean_failure(&run(&args), &[expected]);
     }
-    assert_clean_failure(&run(&["world", "demo", "--days", "1"]), &["--out"]);
+    // Without --out the world goes to person-search-world/, as demo's to person-search-demo/.
+    let help = run(&["world", "demo", "--help"]);
+    assert!(
+        help.stdout.contains("[default: person-search-world]"),
+        "{}",
+        help.stdout
+    );
     // An output folder that cannot be created: one clear message naming it, exit code 1.
     let file = tmp.path().join("a-file");
     std::fs::write(&file, b"x").unwrap();

@@ -171,6 +171,492 @@ impl Config {
     }
 }
 
+/// The kind of value a configuration key holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeyKind {
+    /// A number (TOML float; integers are accepted).
+    Float,
+    /// A non-negative integer.
+    Integer,
+    /// Free text.
+    Text,
+    /// One of a closed set of words.
+    Choice(&'static [&'static str]),
+}
+
+/// One key of the configuration: where it lives, what it holds, what it means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConfigKey {
+    /// The TOML table: `map`, `model`, `learn`, `found`, `planner`, `planner.actions` or
+    /// `simulation`.
+    pub section: &'static str,
+    /// The key within it.
+    pub key: &'static str,
+    /// What it holds.
+    pub kind: KeyKind,
+    /// One line: what it means, with its unit.
+    pub doc: &'static str,
+}
+
+impl ConfigKey {
+    /// The command-line flag that sets it in a command reading `sections`, without the leading
+    /// `--`: the key with `-` for `_`, prefixed by its section (`planner` for
+    /// `[planner.actions]`) when another of those sections has a key of the same name
+    /// (`trials --planner-speed` and `--simulation-speed`; `plan --speed`).
+    pub fn flag(&self, sections: &[&str]) -> String {
+        let name = self.key.replace('_', "-");
+        let twins = KEYS
+            .iter()
+            .filter(|k| k.key == self.key && sections.contains(&k.section))
+            .count();
+        if twins > 1 {
+            let section = self.section.split('.').next().unwrap_or(self.section);
+            format!("{section}-{name}")
+        } else {
+            name
+        }
+    }
+}
+
+/// Every section of the configuration, in file order.
+pub const SECTIONS: [&str; 7] = [
+    "map",
+    "model",
+    "learn",
+    "found",
+    "planner",
+    "planner.actions",
+    "simulation",
+];
+
+const RATES: &[&str] = &["auto", "found", "occurrence"];
+const TSP: &[&str] = &["auto", "exact", "ga"];
+const OBJECTIVES: &[&str] = &["time", "p-success", "deadline"];
+const SIGHT: &[&str] = &["walls", "all", "none"];
+
+/// Every key of the configuration, in the order `person-search config` prints them.
+pub const KEYS: &[ConfigKey] = &[
+    key(
+        "map",
+        "robot_radius",
+        KeyKind::Float,
+        "m; obstacles and unknown space are inflated by it",
+    ),
+    key(
+        "map",
+        "frame_id",
+        KeyKind::Text,
+        "ROS frame id of the poses and paths in tree.xml",
+    ),
+    key(
+        "model",
+        "cell_size",
+        KeyKind::Float,
+        "m, side of a model cell",
+    ),
+    key(
+        "model",
+        "bin_length",
+        KeyKind::Float,
+        "s, length of a time bin",
+    ),
+    key(
+        "model",
+        "period",
+        KeyKind::Float,
+        "s, period of the bins (86400: bins are times of day)",
+    ),
+    key(
+        "model",
+        "alpha0",
+        KeyKind::Float,
+        "prior shape of the occurrence rates",
+    ),
+    key(
+        "model",
+        "beta0",
+        KeyKind::Float,
+        "s, prior rate of the occurrence rates",
+    ),
+    key(
+        "model",
+        "max_variance",
+        KeyKind::Float,
+        "s⁻²; a cell with a larger posterior variance is unobserved",
+    ),
+    key("learn", "step", KeyKind::Float, "s, observation step"),
+    key(
+        "learn",
+        "training_range",
+        KeyKind::Float,
+        "m; cells and tracks this close to the robot are observed",
+    ),
+    key(
+        "learn",
+        "max_pose_gap",
+        KeyKind::Float,
+        "s, longest pose gap interpolated over",
+    ),
+    key(
+        "learn",
+        "min_track_duration",
+        KeyKind::Float,
+        "s; shorter tracks are dropped",
+    ),
+    key(
+        "learn",
+        "segment_distance",
+        KeyKind::Float,
+        "m; a track piece ends after this distance",
+    ),
+    key(
+        "learn",
+        "segment_duration",
+        KeyKind::Float,
+        "s; a track piece ends after this time",
+    ),
+    key(
+        "learn",
+        "time_offset",
+        KeyKind::Float,
+        "s (or HH:MM on the command line), time of day of the logs' t = 0",
+    ),
+    key(
+        "found",
+        "confirm_time",
+        KeyKind::Float,
+        "s within r and in view to count as found (τ)",
+    ),
+    key(
+        "found",
+        "detection_radius",
+        KeyKind::Float,
+        "m, r of the found-person layer (plan with the same r)",
+    ),
+    key(
+        "found",
+        "speed",
+        KeyKind::Float,
+        "m/s of the virtual searching robot",
+    ),
+    key(
+        "found",
+        "min_exposure",
+        KeyKind::Float,
+        "s of watching after which a cell counts as observed",
+    ),
+    key(
+        "found",
+        "alpha0",
+        KeyKind::Float,
+        "prior shape of the found rates",
+    ),
+    key(
+        "found",
+        "beta0",
+        KeyKind::Float,
+        "s, prior rate of the found rates",
+    ),
+    key(
+        "found",
+        "lead",
+        KeyKind::Float,
+        "s; seen this soon after a watch starts counts as already there",
+    ),
+    key(
+        "found",
+        "max_gap",
+        KeyKind::Float,
+        "s, longest gap within a track still seen throughout",
+    ),
+    key(
+        "found",
+        "join_gap",
+        KeyKind::Float,
+        "s, track stitching: longest break bridged (0: off)",
+    ),
+    key(
+        "found",
+        "join_distance",
+        KeyKind::Float,
+        "m, track stitching: farthest jump bridged",
+    ),
+    key(
+        "found",
+        "flicker",
+        KeyKind::Float,
+        "s out of view still counted as seen",
+    ),
+    key(
+        "found",
+        "sample",
+        KeyKind::Float,
+        "s, replay step of the virtual observers",
+    ),
+    key(
+        "planner",
+        "rates",
+        KeyKind::Choice(RATES),
+        "layer planned on: auto (found when the model has it), found, occurrence",
+    ),
+    key(
+        "planner",
+        "places",
+        KeyKind::Integer,
+        "number of sampled places n",
+    ),
+    key(
+        "planner",
+        "n_lambda",
+        KeyKind::Integer,
+        "cells of largest rate the gc baseline chooses among",
+    ),
+    key(
+        "planner",
+        "max_distance",
+        KeyKind::Float,
+        "m, farthest path distance of a place from the help location",
+    ),
+    key(
+        "planner",
+        "max_snap",
+        KeyKind::Float,
+        "m the help location may be moved to reach free space",
+    ),
+    key(
+        "planner",
+        "tsp",
+        KeyKind::Choice(TSP),
+        "place-order solver: auto, exact (Held–Karp), ga (the paper's)",
+    ),
+    key(
+        "planner",
+        "objective",
+        KeyKind::Choice(OBJECTIVES),
+        "what psbt-opt optimises: time, p-success, deadline",
+    ),
+    key(
+        "planner",
+        "deadline",
+        KeyKind::Float,
+        "s, the deadline of objective = \"deadline\" (default t_max)",
+    ),
+    key(
+        "planner",
+        "opt_budget",
+        KeyKind::Integer,
+        "psbt-opt: most trees scored (deterministic)",
+    ),
+    key(
+        "planner",
+        "opt_places",
+        KeyKind::Integer,
+        "psbt-opt: candidate places beyond PSBT's n",
+    ),
+    key(
+        "planner.actions",
+        "detection_radius",
+        KeyKind::Float,
+        "m, r: a person this close is found",
+    ),
+    key(
+        "planner.actions",
+        "confidence",
+        KeyKind::Float,
+        "p′ of a wait's timeout (above 1 − 1/e ≈ 0.632)",
+    ),
+    key(
+        "planner.actions",
+        "dt",
+        KeyKind::Float,
+        "s, time step Δt of the analysis",
+    ),
+    key(
+        "planner.actions",
+        "l_fail",
+        KeyKind::Float,
+        "m, mean distance between navigation failures",
+    ),
+    key(
+        "planner.actions",
+        "speed",
+        KeyKind::Float,
+        "m/s, average robot speed v̄",
+    ),
+    key(
+        "planner.actions",
+        "t_max",
+        KeyKind::Float,
+        "s, look-ahead time (a multiple of dt)",
+    ),
+    key(
+        "planner.actions",
+        "wait_margin",
+        KeyKind::Float,
+        "s a found-layer wait lasts beyond τ at least",
+    ),
+    key(
+        "simulation",
+        "dt",
+        KeyKind::Float,
+        "s, simulation step (at most 0.1)",
+    ),
+    key(
+        "simulation",
+        "speed",
+        KeyKind::Float,
+        "m/s of the simulated robot",
+    ),
+    key(
+        "simulation",
+        "l_fail",
+        KeyKind::Float,
+        "m, mean distance between simulated navigation failures",
+    ),
+    key(
+        "simulation",
+        "confirm_time",
+        KeyKind::Float,
+        "s within r and in view to count as found",
+    ),
+    key(
+        "simulation",
+        "fov_deg",
+        KeyKind::Float,
+        "degrees of field of view, centred on the heading",
+    ),
+    key(
+        "simulation",
+        "sight",
+        KeyKind::Choice(SIGHT),
+        "what blocks the view: walls, all (every occupied cell), none",
+    ),
+    key(
+        "simulation",
+        "max_time",
+        KeyKind::Float,
+        "s; a run still going then fails",
+    ),
+    key(
+        "simulation",
+        "rejoin",
+        KeyKind::Float,
+        "m a planned path may start from the robot and still be followed",
+    ),
+];
+
+const fn key(
+    section: &'static str,
+    key: &'static str,
+    kind: KeyKind,
+    doc: &'static str,
+) -> ConfigKey {
+    ConfigKey {
+        section,
+        key,
+        kind,
+        doc,
+    }
+}
+
+/// The key `key` of table `section`.
+pub fn find_key(section: &str, key: &str) -> Option<&'static ConfigKey> {
+    KEYS.iter().find(|k| k.section == section && k.key == key)
+}
+
+impl Config {
+    /// Sets one key from its text (as a flag gives it), then checks the whole configuration
+    /// can still be read (types, choices). Range checks are left to [`Config::validate`].
+    ///
+    /// # Errors
+    /// What is wrong with the value, without the key's name.
+    pub fn set(&mut self, key: &ConfigKey, text: &str) -> Result<(), String> {
+        let text = text.trim();
+        let value = match key.kind {
+            KeyKind::Float => toml::Value::Float(
+                text.parse::<f64>()
+                    .map_err(|_| format!("{text:?} is not a number"))?,
+            ),
+            KeyKind::Integer => toml::Value::Integer(
+                text.parse::<u32>()
+                    .map_err(|_| format!("{text:?} is not a whole number >= 0"))?
+                    .into(),
+            ),
+            KeyKind::Text => toml::Value::String(text.to_string()),
+            KeyKind::Choice(words) => {
+                if !words.contains(&text) {
+                    return Err(format!("{text:?}: expected one of {}", words.join(", ")));
+                }
+                toml::Value::String(text.to_string())
+            }
+        };
+        let mut doc = toml::Value::try_from(&*self).map_err(|e| e.to_string())?;
+        let mut table = &mut doc;
+        for part in key.section.split('.') {
+            table = table
+                .as_table_mut()
+                .and_then(|t| t.get_mut(part))
+                .ok_or_else(|| format!("no table [{}]", key.section))?;
+        }
+        table
+            .as_table_mut()
+            .ok_or_else(|| format!("[{}] is not a table", key.section))?
+            .insert(key.key.to_string(), value);
+        *self = doc
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        Ok(())
+    }
+
+    /// The configuration as TOML with a comment after every key saying what it means (what
+    /// `person-search config` prints). `deadline`, unset by default, is printed commented out.
+    pub fn commented_toml(&self) -> String {
+        use std::fmt::Write as _;
+        let body = toml::to_string_pretty(self).unwrap_or_default();
+        let mut out = String::from(
+            "# person-search configuration. Every key is optional; `person-search config` prints\n\
+             # the defaults (the paper's values) or, with --config and flags, the configuration\n\
+             # they give. Every key can also be set by a flag of the same name, --KEY with - for\n\
+             # _, in the commands that read its section (`learn`: model, learn, found; `plan`,\n\
+             # `evaluate`: map, planner; `trials`: map, planner, simulation); where a command\n\
+             # reads two keys of one name the section is a prefix: trials --planner-speed,\n\
+             # --simulation-speed. Units: metres, seconds, events per second.\n",
+        );
+        let mut section = String::new();
+        let width = body
+            .lines()
+            .filter(|l| !l.starts_with('['))
+            .map(|l| l.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(24);
+        for line in body.lines() {
+            let trimmed = line.trim();
+            if let Some(name) = trimmed.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = name.to_string();
+                out.push('\n');
+                out.push_str(line);
+                out.push('\n');
+                continue;
+            }
+            if trimmed.is_empty() {
+                continue;
+            }
+            let name = trimmed.split('=').next().unwrap_or("").trim();
+            let doc = find_key(&section, name).map_or("", |k| k.doc);
+            let pad = width.saturating_sub(line.chars().count());
+            let _ = writeln!(out, "{line}{}  # {doc}", " ".repeat(pad));
+            if section == "planner" && name == "objective" && self.planner.deadline.is_none() {
+                let line = format!("# deadline = {:?}", self.planner.actions.t_max);
+                let doc = find_key("planner", "deadline").map_or("", |k| k.doc);
+                let pad = width.saturating_sub(line.chars().count());
+                let _ = writeln!(out, "{line}{}  # {doc}", " ".repeat(pad));
+            }
+        }
+        out
+    }
+}
+
 /// Reads and validates a configuration file.
 ///
 /// # Errors

@@ -14,7 +14,6 @@
 //! 6. `index.html` and `demo.json` (the numbers shown on the page).
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -59,7 +58,7 @@ pub struct DemoArgs {
     pub seed: u64,
     /// Which layer of the model to plan on: auto (the found-person layer), found, occurrence
     /// (the paper's rates), for the plans, the evaluation and the trials.
-    #[arg(long)]
+    #[arg(long, value_parser = ["auto", "found", "occurrence"])]
     pub rates: Option<String>,
     /// psbt-opt's objective and deadline.
     #[command(flatten)]
@@ -126,7 +125,7 @@ struct Stage {
 
 impl Stage {
     fn new(total: u64) -> Self {
-        let bar = if std::io::stderr().is_terminal() {
+        let bar = if crate::output::show_progress() {
             let b = ProgressBar::new(total);
             b.set_style(
                 ProgressStyle::with_template("demo {msg:40} [{bar:30}] {pos}/{len} ({elapsed})")

@@ -9,9 +9,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use person_search_core::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
 use person_search_io::atomic::{OutputDir, write_atomic};
 
-use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
+use crate::shared::config::load_config;
+use crate::shared::config_flags::{ConfigFlags, PlanSections};
 use crate::shared::evaluation_files::render;
-use crate::shared::parse::parse_strategies;
+use crate::shared::parse::{StrategyArg, parse_strategies};
 use crate::shared::threads::check_threads;
 use crate::shared::world::{BinChoice, World};
 
@@ -34,18 +35,17 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Strategies to compare, comma-separated (default: all).
-    #[arg(long, value_delimiter = ',')]
-    pub strategies: Option<Vec<String>>,
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub strategies: Option<Vec<StrategyArg>>,
     /// Configuration file (TOML).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Which layer of the model to plan on: auto (the found-person layer when the model has
-    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
-    #[arg(long)]
-    pub rates: Option<String>,
-    /// psbt-opt's objective and deadline.
+    /// Every configuration key of `[map]` and `[planner]` as a flag (`--t-max`, `--places`, …).
     #[command(flatten)]
-    pub objective: ObjectiveArgs,
+    pub settings: ConfigFlags<PlanSections>,
+    /// Print the summary as JSON (schema person-search/evaluate-summary/1) instead of text.
+    #[arg(long)]
+    pub json: bool,
     /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -57,8 +57,7 @@ pub struct EvaluateArgs {
 /// Runs `evaluate`.
 pub fn run(a: &EvaluateArgs) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
-    apply_rates_flag(&mut config, a.rates.as_deref())?;
-    apply_objective_flags(&mut config, &a.objective)?;
+    a.settings.apply(&mut config, a.config.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
     if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
         bail!(
@@ -81,6 +80,9 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         ProgressStyle::with_template("evaluate {bar:40} {pos}/{len} poses {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    if !crate::output::show_progress() {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     let t0 = std::time::Instant::now();
     let run_eval = || {
         evaluate(&world.space, &world.rates, &config.planner, &eval, &|n| {
@@ -103,7 +105,28 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         write_atomic(&stage.path().join(name), text.as_bytes())?;
     }
     stage.commit()?;
-    print_summary(&summary, elapsed, &a.out)?;
+    if a.json {
+        #[derive(serde::Serialize)]
+        struct Printed<'a> {
+            schema: &'static str,
+            seconds: f64,
+            out: String,
+            files: [&'static str; 6],
+            summary: &'a EvalSummary,
+        }
+        crate::out!(
+            "{}",
+            crate::output::json_text(&Printed {
+                schema: "person-search/evaluate-summary/1",
+                seconds: elapsed,
+                out: a.out.display().to_string(),
+                files: crate::shared::evaluation_files::NAMES,
+                summary: &summary,
+            })?
+        );
+    } else {
+        print_summary(&summary, elapsed, &a.out)?;
+    }
     Ok(())
 }
 

@@ -226,6 +226,9 @@ fn rosbag(a: &RosbagArgs) -> Result<()> {
     };
     // indicatif draws nothing when stderr is not a terminal.
     let bar = indicatif::ProgressBar::new(0);
+    if crate::output::quiet() {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "reading the bag [{bar:40}] {percent}% ({eta} left)",

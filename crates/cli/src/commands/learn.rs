@@ -7,9 +7,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::{GridGeometry, Point};
 use person_search_core::model::{
-    FoundParams, FoundStats, LearnParams, LearnStats, LocalClock, ModelError, ModelParams,
-    PeopleModel, TrackPoint, free_cells, grid_over_tracks, learn_found_from_robot,
-    learn_found_static, learn_from_robot, learn_static,
+    FoundStats, LearnStats, LocalClock, PeopleModel, TrackPoint, free_cells, grid_over_tracks,
+    learn_found_from_robot, learn_found_static, learn_from_robot, learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
 use person_search_io::logs::{read_poses, read_tracks};
@@ -19,7 +18,7 @@ use serde::Serialize;
 
 use crate::output::json_text;
 use crate::shared::config::load_config;
-use crate::shared::parse::parse_time_of_day;
+use crate::shared::config_flags::{ConfigFlags, LearnSections, spelled};
 
 /// `person-search learn`
 #[derive(Debug, Args)]
@@ -42,70 +41,21 @@ pub struct LearnArgs {
     /// The model file to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Cell side in metres (default: 1, or the configuration's `[model]` `cell_size`).
-    #[arg(long)]
-    pub cell_size: Option<f64>,
-    /// Time bin length in seconds (default: 3600).
-    #[arg(long)]
-    pub bin_length: Option<f64>,
-    /// Period of the time bins in seconds (default: 86400, so bins are times of day).
-    #[arg(long)]
-    pub period: Option<f64>,
-    /// Training range in metres: cells and tracks this close to the robot are observed (default: 5).
-    #[arg(long)]
-    pub range: Option<f64>,
-    /// Variance above which a cell counts as unobserved (default: 1/60², about a minute of observation).
-    #[arg(long)]
-    pub max_variance: Option<f64>,
-    /// Observation step Δσ in seconds (default: 1).
-    #[arg(long)]
-    pub step: Option<f64>,
-    /// Longest pose gap in seconds over which the pose is interpolated (default: 2).
-    #[arg(long)]
-    pub max_pose_gap: Option<f64>,
-    /// Minimum observed duration of a track in seconds (default: 3).
-    #[arg(long)]
-    pub min_track_duration: Option<f64>,
-    /// Track segments end after the person moved this many metres (default: 1).
-    #[arg(long)]
-    pub segment_distance: Option<f64>,
-    /// Track segments end after this many seconds (default: 20).
-    #[arg(long)]
-    pub segment_duration: Option<f64>,
-    /// Time of day of the logs' t = 0 when they hold time since a start: seconds, HH:MM or
-    /// HH:MM:SS (default 0: t is seconds since midnight or Unix time, UTC).
-    #[arg(long)]
-    pub start_time: Option<String>,
     /// Time zone of the time-of-day bins: an IANA name such as Europe/Berlin; the logs' t must
     /// then be Unix time, and each is binned by its local time of day, daylight saving included
     /// (default: UTC).
     #[arg(long)]
     pub tz: Option<String>,
-    /// Prior shape α0 (default: 1).
-    #[arg(long)]
-    pub prior_alpha: Option<f64>,
-    /// Prior rate β0 in seconds (default: 1).
-    #[arg(long)]
-    pub prior_beta: Option<f64>,
-    /// Confirmation time τ of the found-person layer, seconds: how long a person must stay
-    /// within r and in view to count as found (default: 3, or `[found]` `confirm_time`).
-    #[arg(long, allow_negative_numbers = true)]
-    pub confirm_time: Option<f64>,
-    /// Detection radius r of the found-person layer, metres (default: 2, or `[found]`
-    /// `detection_radius`; plan with the same r).
-    #[arg(long, allow_negative_numbers = true)]
-    pub detection_radius: Option<f64>,
-    /// Seconds of watching after which a cell counts as observed in the found-person layer
-    /// (default: 60, or `[found]` `min_exposure`).
-    #[arg(long, allow_negative_numbers = true)]
-    pub min_exposure: Option<f64>,
     /// Learn only the paper's occurrence layer (no found-person layer).
     #[arg(long)]
     pub no_found: bool,
     /// Configuration file (TOML): its `[model]`, `[learn]` and `[found]` sections give the
-    /// defaults of the options above (`person-search config` prints them).
+    /// defaults of the flags below (`person-search config` prints them).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Every configuration key of `[model]`, `[learn]` and `[found]` as a flag.
+    #[command(flatten)]
+    pub settings: ConfigFlags<LearnSections>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -127,72 +77,28 @@ struct Summary<'a> {
 
 /// Runs `learn`.
 pub fn run(a: &LearnArgs) -> Result<()> {
-    let config = load_config(a.config.as_deref())?;
-    let (m, l) = (config.model, config.learn);
-    let params = ModelParams {
-        cell_size: a.cell_size.unwrap_or(m.cell_size),
-        bin_length: a.bin_length.unwrap_or(m.bin_length),
-        period: a.period.unwrap_or(m.period),
-        alpha0: a.prior_alpha.unwrap_or(m.alpha0),
-        beta0: a.prior_beta.unwrap_or(m.beta0),
-        max_variance: a.max_variance.unwrap_or(m.max_variance),
-    };
-    params
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", param_source(&e, a)))?;
-    let learn = LearnParams {
-        step: a.step.unwrap_or(l.step),
-        training_range: a.range.unwrap_or(l.training_range),
-        max_pose_gap: a.max_pose_gap.unwrap_or(l.max_pose_gap),
-        min_track_duration: a.min_track_duration.unwrap_or(l.min_track_duration),
-        segment_distance: a.segment_distance.unwrap_or(l.segment_distance),
-        segment_duration: a.segment_duration.unwrap_or(l.segment_duration),
-        time_offset: match &a.start_time {
-            Some(t) => {
-                let v = parse_time_of_day(t).context("--start-time")?;
-                if !(0.0..params.period).contains(&v) {
-                    bail!(
-                        "--start-time {t}: expected a time of day in [0, {}) s or HH:MM[:SS]",
-                        params.period
-                    );
-                }
-                v
-            }
-            None => l.time_offset,
-        },
-    };
-    learn.validate().map_err(|e| match &e {
-        person_search_core::model::LearnError::Param(p) => {
-            anyhow::anyhow!("{}: {e}", param_source(p, a))
-        }
-        _ => anyhow::anyhow!("{e}"),
-    })?;
-    let f = config.found;
-    let found = FoundParams {
-        confirm_time: a.confirm_time.unwrap_or(f.confirm_time),
-        detection_radius: a.detection_radius.unwrap_or(f.detection_radius),
-        min_exposure: a.min_exposure.unwrap_or(f.min_exposure),
-        ..f
-    };
-    found.validate().map_err(|e| {
-        let flag = match &e {
-            ModelError::BadParam { name, .. } => match *name {
-                "confirm_time" => "--confirm-time".to_string(),
-                "detection_radius" => "--detection-radius".to_string(),
-                "min_exposure" => "--min-exposure".to_string(),
-                other => format!("[found] {other}"),
-            },
-            _ => "[found]".to_string(),
-        };
-        anyhow::anyhow!("{flag}: {e}")
-    })?;
+    let mut config = load_config(a.config.as_deref())?;
+    a.settings.set_all(&mut config)?;
+    let start_time = a.settings.get("learn", "time_offset");
+    let start_flag = person_search_io::config::find_key("learn", "time_offset")
+        .map_or_else(|| "time-offset".to_string(), spelled::<LearnSections>);
+    if let Some(t) = start_time
+        && !(0.0..config.model.period).contains(&config.learn.time_offset)
+    {
+        bail!(
+            "--{start_flag} {t}: expected a time of day in [0, {}) s or HH:MM[:SS]",
+            config.model.period
+        );
+    }
+    a.settings.validate(&config, a.config.as_deref())?;
+    let (params, learn, found) = (config.model, config.learn, config.found);
     let clock =
         a.tz.as_deref()
             .map(LocalClock::new)
             .transpose()
             .context("--tz")?;
-    if clock.is_some() && a.start_time.is_some() {
-        bail!("--tz and --start-time cannot be combined: with --tz the logs' t is Unix time");
+    if clock.is_some() && start_time.is_some() {
+        bail!("--tz and --{start_flag} cannot be combined: with --tz the logs' t is Unix time");
     }
     check_writable_file(&a.out)?;
     let mut tracks = read_tracks(&a.tracks)?;
@@ -399,6 +305,9 @@ pub fn run(a: &LearnArgs) -> Result<()> {
 /// A progress bar on stderr; indicatif draws nothing when stderr is not a terminal.
 fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(0);
+    if !crate::output::show_progress() {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     if let Ok(style) =
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({eta} left)")
     {
@@ -413,42 +322,6 @@ fn file_name(p: &Path) -> String {
         || p.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
     )
-}
-
-/// Which flag (or configuration key) set the parameter an error names.
-fn param_source(e: &ModelError, a: &LearnArgs) -> String {
-    let ModelError::BadParam { name, .. } = e else {
-        return "invalid option".to_string();
-    };
-    let (flag, set, section) = match *name {
-        "cell_size" => ("--cell-size", a.cell_size.is_some(), "model"),
-        "bin_length" => ("--bin-length", a.bin_length.is_some(), "model"),
-        "period" => ("--period", a.period.is_some(), "model"),
-        "alpha0" => ("--prior-alpha", a.prior_alpha.is_some(), "model"),
-        "beta0" => ("--prior-beta", a.prior_beta.is_some(), "model"),
-        "max_variance" => ("--max-variance", a.max_variance.is_some(), "model"),
-        "step" => ("--step", a.step.is_some(), "learn"),
-        "training_range" => ("--range", a.range.is_some(), "learn"),
-        "max_pose_gap" => ("--max-pose-gap", a.max_pose_gap.is_some(), "learn"),
-        "min_track_duration" => (
-            "--min-track-duration",
-            a.min_track_duration.is_some(),
-            "learn",
-        ),
-        "segment_distance" => ("--segment-distance", a.segment_distance.is_some(), "learn"),
-        "segment_duration" => ("--segment-duration", a.segment_duration.is_some(), "learn"),
-        "time_offset" => ("--start-time", a.start_time.is_some(), "learn"),
-        other => return format!("option {other}"),
-    };
-    if set {
-        flag.to_string()
-    } else {
-        let file = a
-            .config
-            .as_ref()
-            .map_or_else(String::new, |c| format!("{}: ", c.display()));
-        format!("{file}[{section}] {name}")
-    }
 }
 
 /// Checks before any work that `out` can be written: its folder exists and is a folder.

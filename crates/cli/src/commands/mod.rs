@@ -17,6 +17,7 @@ use crate::args::{Cli, Command, MapCommand};
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    crate::output::set_quiet(cli.quiet);
     match cli.command {
         Command::Demo(a) => demo::run(&a),
         Command::Map(MapCommand::Info(a)) => map::info(&a),
@@ -26,8 +27,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plan(a) => plan::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
         Command::Trials(a) => trials::run(&a),
-        Command::Config => {
-            crate::out!("{}", person_search_io::config::Config::defaults_toml());
+        Command::Config(a) => {
+            let mut config = crate::shared::config::load_config(a.config.as_deref())?;
+            a.settings.apply(&mut config, a.config.as_deref())?;
+            crate::out!("{}", config.commented_toml());
             Ok(())
         }
         Command::Import(c) => import::run(&c),

@@ -3,15 +3,18 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use person_search_core::planner::{Plan, Strategy};
 use person_search_io::atomic::OutputDir;
-use person_search_io::bt_xml::check_frame_id;
 use person_search_io::plan_file::InputsJson;
+use serde::Serialize;
 
-use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
-use crate::shared::parse::parse_point;
+use crate::output::json_text;
+
+use crate::shared::config::load_config;
+use crate::shared::config_flags::{ConfigFlags, PlanSections};
+use crate::shared::parse::{StrategyArg, parse_point};
 use crate::shared::plan_files::PlanFiles;
 use crate::shared::world::{BinChoice, World, help_error};
 
@@ -30,32 +33,21 @@ pub struct PlanArgs {
     /// Which time bin of the model to plan for (default: the bin with the most observed cells).
     #[command(flatten)]
     pub when: BinChoice,
-    /// Strategy: psbt, psbt-exact, gm, gc, rnd, w, nw, psbt-opt.
-    #[arg(long, default_value = "psbt")]
-    pub strategy: String,
+    /// The strategy.
+    #[arg(long, value_enum, default_value_t = StrategyArg::Psbt)]
+    pub strategy: StrategyArg,
     /// Seed of the random choices (place sampling, rnd, the genetic algorithm).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Configuration file (TOML; `person-search config` prints the defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Number of places n (overrides the configuration).
-    #[arg(long)]
-    pub places: Option<usize>,
-    /// Look-ahead time t_max in seconds (overrides the configuration).
-    #[arg(long, allow_negative_numbers = true)]
-    pub t_max: Option<f64>,
-    /// Which layer of the model to plan on: auto (the found-person layer when the model has
-    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
-    #[arg(long)]
-    pub rates: Option<String>,
-    /// ROS frame id of the poses and paths in tree.xml (overrides `[map] frame_id`; default
-    /// `map`).
-    #[arg(long)]
-    pub frame_id: Option<String>,
-    /// psbt-opt's objective and deadline.
+    /// Every configuration key as a flag.
     #[command(flatten)]
-    pub objective: ObjectiveArgs,
+    pub settings: ConfigFlags<PlanSections>,
+    /// Print the result as JSON (schema person-search/plan-summary/1) instead of text.
+    #[arg(long)]
+    pub json: bool,
     /// Output folder for tree.xml, plan.json and plan.svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -64,29 +56,8 @@ pub struct PlanArgs {
 /// Runs `plan`.
 pub fn run(a: &PlanArgs) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
-    if let Some(n) = a.places {
-        config.planner.places = n;
-    }
-    if let Some(t) = a.t_max {
-        config.planner.actions.t_max = t;
-    }
-    apply_rates_flag(&mut config, a.rates.as_deref())?;
-    if let Some(id) = &a.frame_id {
-        check_frame_id(id).map_err(|e| anyhow::anyhow!("--frame-id {id:?}: {e}"))?;
-        config.map.frame_id.clone_from(id);
-    }
-    apply_objective_flags(&mut config, &a.objective)?;
-    config.validate().map_err(|e| match a.t_max {
-        Some(t) if e.contains("t_max") => anyhow::anyhow!("--t-max {t}: {e}"),
-        _ => anyhow::anyhow!("invalid parameters: {e}"),
-    })?;
-    let strategy = Strategy::from_id(&a.strategy).with_context(|| {
-        format!(
-            "--strategy {:?}: expected one of {}",
-            a.strategy,
-            Strategy::ALL.map(Strategy::id).join(", ")
-        )
-    })?;
+    a.settings.apply(&mut config, a.config.as_deref())?;
+    let strategy = Strategy::from(a.strategy);
     let help = parse_point("--at", &a.at)?;
     // The output folder is checked (and its staging folder made) before the work.
     let stage = OutputDir::begin(&a.out, &PlanFiles::NAMES)?;
@@ -106,8 +77,54 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let files = PlanFiles::render(&plan, &world, &config, inputs)?;
     files.write(stage.path())?;
     stage.commit()?;
-    print_summary(&plan, &files, &a.out)?;
+    if a.json {
+        crate::out!("{}", json_text(&summary_json(&plan, &files, &a.out))?);
+    } else if crate::output::quiet() {
+        for w in &plan.warnings {
+            eprintln!("warning: {w}");
+        }
+    } else {
+        print_summary(&plan, &files, &a.out)?;
+    }
     Ok(())
+}
+
+/// What `plan --json` prints.
+#[derive(Serialize)]
+struct PlanSummary {
+    schema: &'static str,
+    strategy: &'static str,
+    candidates: usize,
+    steps: Vec<String>,
+    p_success_t_max: f64,
+    mean_time_to_success: Option<f64>,
+    exact_p_success_t_max: f64,
+    warnings: Vec<String>,
+    plan_ms: f64,
+    out: String,
+    files: [&'static str; 3],
+}
+
+fn summary_json(plan: &Plan, files: &PlanFiles, out: &Path) -> PlanSummary {
+    let (p, mtts, exact) = files.headline;
+    PlanSummary {
+        schema: "person-search/plan-summary/1",
+        strategy: plan.strategy.id(),
+        candidates: plan.candidates,
+        steps: plan
+            .tree
+            .steps
+            .iter()
+            .map(|&s| person_search_io::bt_xml::step_name(plan, s))
+            .collect(),
+        p_success_t_max: p,
+        mean_time_to_success: mtts,
+        exact_p_success_t_max: exact,
+        warnings: plan.warnings.clone(),
+        plan_ms: plan.timings.total,
+        out: out.display().to_string(),
+        files: PlanFiles::NAMES,
+    }
 }
 
 /// Prints what `plan` did.

@@ -5,7 +5,6 @@
 //! plans' predictions match what happened (calibration.json, calibration.md, calibration.svg).
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -13,7 +12,7 @@ use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressStyle};
 use person_search_core::execution::calibration::{Calibration, RELIABILITY_BINS, calibrate};
 use person_search_core::execution::people::{DEFAULT_DWELL, ModelPeople, People, Replay};
-use person_search_core::execution::sim::{Sight, SimParams, SimWorld};
+use person_search_core::execution::sim::{SimParams, SimWorld};
 use person_search_core::execution::trials::{
     HelpPlace, StartTimes, TableRow, TrialInputs, TrialParams, Trials, run_trials, summarize,
 };
@@ -31,8 +30,9 @@ use person_search_io::world::{parse_truth, read_places};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
 
-use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
-use crate::shared::parse::{parse_point, parse_strategies, parse_time_of_day};
+use crate::shared::config::load_config;
+use crate::shared::config_flags::{ConfigFlags, TrialsSections};
+use crate::shared::parse::{StrategyArg, parse_point, parse_strategies, parse_time_of_day};
 use crate::shared::threads::check_threads;
 use crate::shared::world::{BinChoice, World};
 
@@ -74,8 +74,8 @@ pub struct TrialsArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Strategies, comma-separated (default: all eight).
-    #[arg(long, value_delimiter = ',')]
-    pub strategies: Option<Vec<String>>,
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub strategies: Option<Vec<StrategyArg>>,
     /// Start the runs within this time bin (and plan for it); default: start times spread over
     /// every bin in which the model observed anything, each run planned for its own bin.
     #[command(flatten)]
@@ -93,40 +93,12 @@ pub struct TrialsArgs {
     /// Dwell time of the people of a model given to --truth, seconds.
     #[arg(long, default_value_t = DEFAULT_DWELL)]
     pub dwell: f64,
-    /// Robot speed in m/s (default: the planner's v̄).
-    #[arg(long)]
-    pub speed: Option<f64>,
-    /// Mean distance between the simulated robot's navigation failures, metres (default: the
-    /// planner's l_fail).
-    #[arg(long)]
-    pub l_fail: Option<f64>,
-    /// Simulation time step in seconds, at most 0.1 (default: 0.1, or `[simulation]` `dt`).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Longest run in seconds; a tree still running then fails the run (default: 1800).
-    #[arg(long)]
-    pub max_time: Option<f64>,
-    /// How long a person must stay within r (and in view) to count as found, seconds
-    /// (default: the paper's 3 s).
-    #[arg(long)]
-    pub confirm: Option<f64>,
-    /// Field of view in degrees (default: 360, all around).
-    #[arg(long)]
-    pub fov: Option<f64>,
-    /// What blocks the view: walls (connected wall structure; furniture does not), all
-    /// (every occupied cell), none (default: walls).
-    #[arg(long)]
-    pub sight: Option<String>,
-    /// Configuration file (TOML): planner, map and model parameters.
+    /// Configuration file (TOML): map, planner and simulation parameters.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Which layer of the model to plan on: auto (the found-person layer when the model has
-    /// one), found, occurrence (the paper's rates) (overrides `[planner] rates`).
-    #[arg(long)]
-    pub rates: Option<String>,
-    /// psbt-opt's objective and deadline.
+    /// Every configuration key of `[map]`, `[planner]` and `[simulation]` as a flag.
     #[command(flatten)]
-    pub objective: ObjectiveArgs,
+    pub settings: ConfigFlags<TrialsSections>,
     /// Times t in seconds, comma-separated, at which the predicted p_s,T(t) is compared with
     /// the share of runs found and back by t (calibration files); each in (0, t_max], t_max is
     /// always added (default: the quarters of t_max, 50,100,150,200).
@@ -350,8 +322,7 @@ pub struct TrialsDone {
 /// Runs the trials of `a` and renders their files (writes nothing).
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     let mut config = load_config(a.config.as_deref())?;
-    apply_rates_flag(&mut config, a.rates.as_deref())?;
-    apply_objective_flags(&mut config, &a.objective)?;
+    a.settings.apply(&mut config, a.config.as_deref())?;
     if a.calibration && config.planner.rates == person_search_core::planner::RatesChoice::Found {
         bail!(
             "--calibration checks the occurrence layer's analysis (people appear at its rates and \
@@ -370,36 +341,11 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     if !(a.dwell.is_finite() && a.dwell > 0.0) {
         bail!("--dwell {}: expected a positive number of seconds", a.dwell);
     }
-    let base = config.simulation;
-    let sight = match a.sight.as_deref() {
-        Some(text) => Sight::from_id(text.trim())
-            .with_context(|| format!("--sight {text:?}: expected walls, all or none"))?,
-        None => base.sight,
+    let sim = SimParams {
+        detection_radius: config.planner.actions.detection_radius,
+        ..config.simulation
     };
     let actions = &config.planner.actions;
-    let sim = SimParams {
-        dt: a.dt.unwrap_or(base.dt),
-        speed: a.speed.unwrap_or(base.speed),
-        l_fail: a.l_fail.unwrap_or(base.l_fail),
-        detection_radius: actions.detection_radius,
-        fov_deg: a.fov.unwrap_or(base.fov_deg),
-        confirm_time: a.confirm.unwrap_or(base.confirm_time),
-        sight,
-        max_time: a.max_time.unwrap_or(base.max_time),
-        rejoin: base.rejoin,
-    };
-    sim.validate().map_err(|m| {
-        let flag = match m.split(' ').next().unwrap_or("") {
-            "dt" => "--dt",
-            "speed" => "--speed",
-            "l_fail" => "--l-fail",
-            "max_time" => "--max-time",
-            "fov_deg" => "--fov",
-            "confirm_time" => "--confirm",
-            _ => "the simulation",
-        };
-        anyhow::anyhow!("{flag}: {m}")
-    })?;
     if let Some(o) = a.replay_offset {
         if a.replay.is_none() {
             bail!("--replay-offset needs --replay");
@@ -424,7 +370,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     } else {
         StartTimes::Observed
     };
-    let sim_world = SimWorld::new(&world.map.grid, &world.space, sight);
+    let sim_world = SimWorld::new(&world.map.grid, &world.space, sim.sight);
     let (people, mut warnings) = load_people(a, &world, &sim_world)?;
     let window = a.hours.as_deref().map(parse_hours).transpose()?;
     let params = TrialParams {
@@ -446,7 +392,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         places: &places,
     };
     let total = (places.len() * a.runs) as u64;
-    let bar = if std::io::stderr().is_terminal() {
+    let bar = if crate::output::show_progress() {
         ProgressBar::new(total).with_style(
             ProgressStyle::with_template("trials {bar:40} {pos}/{len} runs {elapsed} (eta {eta})")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),

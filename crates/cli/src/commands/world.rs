@@ -1,7 +1,6 @@
 //! `person-search world demo`: the built-in demo world (a university ground floor, its people
 //! and a patrolling robot) and its patrol logs, as `demo` uses them.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -23,7 +22,7 @@ pub enum WorldCommand {
 #[derive(Debug, Args)]
 pub struct WorldDemoArgs {
     /// Output folder (created if needed).
-    #[arg(long)]
+    #[arg(long, default_value = "person-search-world")]
     pub out: PathBuf,
     /// Working days the robot patrols (8:00-18:00 each; the paper trained on two).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=366))]
@@ -54,7 +53,7 @@ fn demo(a: &WorldDemoArgs) -> Result<()> {
         ..DemoParams::default()
     };
     let steps = 2 + params.days as u64 + u64::from(a.rate_days > 0);
-    let bar = if std::io::stderr().is_terminal() {
+    let bar = if crate::output::show_progress() {
         let b = indicatif::ProgressBar::new(steps);
         b.set_style(
             indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} ({elapsed})")

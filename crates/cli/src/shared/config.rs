@@ -31,7 +31,7 @@ pub struct ObjectiveArgs {
     /// What psbt-opt optimises: time (expected time until back with a helper, with
     /// p_s,T(t_max) no lower than PSBT's), p-success (p_s,T(t_max)), deadline (p_s,T(D))
     /// (overrides `[planner] objective`).
-    #[arg(long)]
+    #[arg(long, value_parser = ["time", "p-success", "deadline"])]
     pub objective: Option<String>,
     /// The deadline D in seconds of `--objective deadline` (default t_max; overrides
     /// `[planner] deadline`).

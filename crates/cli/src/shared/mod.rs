@@ -3,6 +3,7 @@
 //! output files of a plan and of an evaluation (written by their commands and by `demo`).
 
 pub mod config;
+pub mod config_flags;
 pub mod evaluation_files;
 pub mod parse;
 pub mod plan_files;

@@ -1,6 +1,6 @@
 //! Flag values: times of day, points, strategy lists.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use person_search_core::grid::Point;
 use person_search_core::planner::Strategy;
 
@@ -36,19 +36,50 @@ pub fn parse_point(flag: &str, text: &str) -> Result<Point> {
     Ok(Point::new(x, y))
 }
 
-/// Parses a list of strategy ids.
-pub fn parse_strategies(ids: Option<&[String]>) -> Result<Vec<Strategy>> {
+/// A strategy on the command line (`--strategy`), by its id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StrategyArg {
+    /// Person Search Behavior Tree: the best candidate by the paper's dtmc analysis.
+    Psbt,
+    /// PSBT's candidates ranked by the exact schedule engine.
+    PsbtExact,
+    /// Greedy: the admissible cell of largest rate.
+    Gm,
+    /// Greedy: the nearest of the n_lambda cells of largest rate.
+    Gc,
+    /// n random admissible cells.
+    Rnd,
+    /// Wait at the help location.
+    W,
+    /// PSBT's places searched through without waiting.
+    Nw,
+    /// Beyond the paper: places, order, waits and wait durations for the objective.
+    PsbtOpt,
+}
+
+impl From<StrategyArg> for Strategy {
+    fn from(s: StrategyArg) -> Self {
+        match s {
+            StrategyArg::Psbt => Strategy::Psbt,
+            StrategyArg::PsbtExact => Strategy::PsbtExact,
+            StrategyArg::Gm => Strategy::Gm,
+            StrategyArg::Gc => Strategy::Gc,
+            StrategyArg::Rnd => Strategy::Rnd,
+            StrategyArg::W => Strategy::W,
+            StrategyArg::Nw => Strategy::Nw,
+            StrategyArg::PsbtOpt => Strategy::PsbtOpt,
+        }
+    }
+}
+
+/// The strategies of `--strategies` (default: all), each once, in the order given.
+pub fn parse_strategies(ids: Option<&[StrategyArg]>) -> Result<Vec<Strategy>> {
     let Some(ids) = ids else {
         return Ok(Strategy::ALL.to_vec());
     };
     let mut out = Vec::new();
-    for id in ids {
-        let s = Strategy::from_id(id.trim()).with_context(|| {
-            format!(
-                "--strategies: unknown strategy {id:?} (expected some of {})",
-                Strategy::ALL.map(Strategy::id).join(", ")
-            )
-        })?;
+    for &id in ids {
+        let s = Strategy::from(id);
         if !out.contains(&s) {
             out.push(s);
         }
@@ -62,6 +93,16 @@ pub fn parse_strategies(ids: Option<&[String]>) -> Result<Vec<Strategy>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn strategy_values_are_the_ids() {
+        use clap::ValueEnum;
+        for v in StrategyArg::value_variants() {
+            let name = v.to_possible_value().unwrap().get_name().to_string();
+            assert_eq!(Strategy::from(*v).id(), name);
+        }
+        assert_eq!(StrategyArg::value_variants().len(), Strategy::ALL.len());
+    }
 
     #[test]
     fn times_of_day() {
