@@ -111,6 +111,7 @@ fn quick_demo_writes_a_consistent_report() {
         let svg = std::fs::read_to_string(out.join("evaluation").join(f)).unwrap();
         assert!(svg.starts_with("<svg"), "{f}");
     }
+    check_every_figure(&out);
 
     // Trials: the table the page shows is table.json's.
     let table = json(&out.join("trials/table.json"));
@@ -178,6 +179,108 @@ fn quick_demo_writes_a_consistent_report() {
         "url(http",
     ] {
         assert!(!html.contains(bad), "the page references {bad}");
+    }
+}
+
+/// What one SVG says about itself: the text of its axis labels, its legend entries, whether it
+/// has a scale bar, and the notes standing in for empty groups.
+#[derive(Debug, Default)]
+struct FigureParts {
+    x_label: String,
+    y_label: String,
+    legend_texts: usize,
+    scale_bar: bool,
+    map_image: bool,
+    empty_notes: Vec<String>,
+}
+
+/// Parses an SVG with quick-xml (well-formed: every tag closed with its own name, attributes
+/// quoted, entities known) and collects its [`FigureParts`].
+fn figure_parts(path: &Path) -> FigureParts {
+    use quick_xml::events::Event;
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut parts = FigureParts::default();
+    // Classes of the open elements, innermost last.
+    let mut open: Vec<String> = Vec::new();
+    let mut roots = 0;
+    let class_of = |e: &quick_xml::events::BytesStart| -> String {
+        e.try_get_attribute("class")
+            .unwrap_or_else(|err| panic!("{}: {err}", path.display()))
+            .map(|a| a.value.to_string())
+            .unwrap_or_default()
+    };
+    loop {
+        match reader.read_event() {
+            Err(e) => panic!("{}: not well-formed XML: {e}", path.display()),
+            Ok(Event::Eof) => break,
+            Ok(Event::Start(e)) => {
+                if open.is_empty() {
+                    roots += 1;
+                    assert_eq!(e.name().0, "svg", "{}", path.display());
+                }
+                let class = class_of(&e);
+                parts.scale_bar |= class == "scale-bar";
+                open.push(class);
+            }
+            Ok(Event::Empty(e)) => {
+                parts.map_image |= e.name().0 == "image";
+                parts.scale_bar |= class_of(&e) == "scale-bar";
+            }
+            Ok(Event::End(_)) => {
+                open.pop();
+            }
+            Ok(Event::Text(t)) => {
+                let t = t.xml10_content().trim().to_string();
+                if t.is_empty() {
+                    continue;
+                }
+                match open.last().map(String::as_str) {
+                    Some("x-label") => parts.x_label = t,
+                    Some("y-label") => parts.y_label = t,
+                    Some("empty-note") => parts.empty_notes.push(t),
+                    _ => {}
+                }
+                if open.iter().any(|c| c == "legend") {
+                    parts.legend_texts += 1;
+                }
+            }
+            Ok(_) => {}
+        }
+    }
+    assert!(open.is_empty(), "{}: unclosed elements", path.display());
+    assert_eq!(roots, 1, "{}: one <svg> root", path.display());
+    parts
+}
+
+/// Every SVG the demo wrote parses, and every figure explains itself: plots have both axis
+/// labels, map pictures a scale bar in metres, and all of them a legend.
+fn check_every_figure(out: &Path) {
+    let svgs: Vec<String> = files_under(out)
+        .into_iter()
+        .filter(|f| Path::new(f).extension().is_some_and(|e| e == "svg"))
+        .collect();
+    // 3 heat maps + the day map, 16 plans, 3 evaluation figures, 2 trials figures.
+    assert_eq!(svgs.len(), 4 + 16 + 3 + 2, "{svgs:?}");
+    for rel in &svgs {
+        let parts = figure_parts(&out.join(rel));
+        assert!(parts.legend_texts >= 1, "{rel}: no legend");
+        if parts.map_image {
+            assert!(parts.scale_bar, "{rel}: a map without a scale bar");
+        } else {
+            assert!(!parts.x_label.is_empty(), "{rel}: no x axis label");
+            assert!(!parts.y_label.is_empty(), "{rel}: no y axis label");
+        }
+        for note in &parts.empty_notes {
+            assert!(note.contains(": no "), "{rel}: {note}");
+        }
+    }
+    // The long-tailed times are on log axes.
+    for rel in ["evaluation/mtts.svg", "trials/time.svg"] {
+        assert!(
+            figure_parts(&out.join(rel)).y_label.ends_with("log scale"),
+            "{rel}"
+        );
     }
 }
 

@@ -196,8 +196,14 @@ pub fn draw_rates(
 }
 
 /// Draws a horizontal colour bar at `(x, y)` (pixels) labelled from 0 to `scale_max` events per
-/// second (and per hour).
+/// second (and per hour), inside a group `class="legend"`.
 pub fn draw_legend(svg: &mut Svg, x: f64, y: f64, width: f64, scale_max: f64) {
+    svg.open_group("class=\"legend\"");
+    draw_colour_bar(svg, x, y, width, scale_max);
+    svg.close_group();
+}
+
+fn draw_colour_bar(svg: &mut Svg, x: f64, y: f64, width: f64, scale_max: f64) {
     let steps = 20;
     let w = width / f64::from(steps);
     for k in 0..steps {
@@ -227,6 +233,126 @@ pub fn draw_legend(svg: &mut Svg, x: f64, y: f64, width: f64, scale_max: f64) {
     );
 }
 
+/// What the map's greys and the empty cells mean: swatches for "free, not observed" (white),
+/// "occupied" and "unknown" from `(x, y)` (pixels) rightwards, inside a group
+/// `class="legend"`. Returns the x after the last entry.
+pub fn draw_map_key(svg: &mut Svg, x: f64, y: f64, unobserved: &str) -> f64 {
+    svg.open_group("class=\"legend\"");
+    let mut x = x;
+    for (fill, text) in [
+        ("white", unobserved),
+        ("rgb(60,60,60)", "wall / occupied"),
+        ("rgb(200,200,200)", "unknown"),
+    ] {
+        svg.rect(
+            x,
+            y,
+            12.0,
+            12.0,
+            &format!("fill=\"{fill}\" stroke=\"black\" stroke-width=\"0.5\""),
+        );
+        svg.text(x + 16.0, y + 10.0, 11.0, "start", text);
+        x += 28.0 + 6.0 * text.chars().count() as f64;
+    }
+    svg.close_group();
+    x
+}
+
+/// Draws a scale bar (a round number of metres, about a sixth of the picture's width) whose
+/// right end is at `right` and lower edge at `y` (pixels), inside a group `class="scale-bar"`.
+pub fn draw_scale_bar(svg: &mut Svg, view: &View, right: f64, y: f64) {
+    let target = view.width_px() / 6.0 / view.scale;
+    let mag = 10f64.powf(target.log10().floor());
+    let metres = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .rfind(|&m| m <= target)
+        .unwrap_or(mag);
+    let w = metres * view.scale;
+    let x = right - w;
+    svg.open_group("class=\"scale-bar\"");
+    svg.rect(x, y - 5.0, w / 2.0, 5.0, "fill=\"black\"");
+    svg.rect(
+        x + w / 2.0,
+        y - 5.0,
+        w / 2.0,
+        5.0,
+        "fill=\"white\" stroke=\"black\" stroke-width=\"1\"",
+    );
+    svg.text(x, y - 8.0, 11.0, "middle", "0");
+    svg.text(x + w, y - 8.0, 11.0, "end", &format!("{} m", num(metres)));
+    svg.close_group();
+}
+
+/// A named point drawn on a map picture (a help location or a room).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    /// The name written beside it.
+    pub name: String,
+    /// Where, in world coordinates.
+    pub at: Point,
+}
+
+/// Draws `marks` as black diamonds with their names (picture coordinates), inside a group
+/// `class="marks"`.
+pub fn draw_marks(svg: &mut Svg, view: &View, marks: &[Mark]) {
+    if marks.is_empty() {
+        return;
+    }
+    svg.open_group("class=\"marks\"");
+    for m in marks {
+        let (x, y) = view.px(m.at);
+        svg.raw(&format!(
+            "<path d=\"M {} {} L {} {} L {} {} L {} {} Z\" fill=\"black\" stroke=\"white\" \
+             stroke-width=\"1.5\"/>",
+            num(x),
+            num(y - 6.0),
+            num(x + 6.0),
+            num(y),
+            num(x),
+            num(y + 6.0),
+            num(x - 6.0),
+            num(y)
+        ));
+        // Names near the right edge are written leftwards, so that they stay in the picture.
+        let right = view.left + view.width_px();
+        let (tx, anchor) = if x + 8.0 + 7.5 * m.name.chars().count() as f64 > right {
+            (x - 8.0, "end")
+        } else {
+            (x + 8.0, "start")
+        };
+        svg.raw(&format!(
+            "<text x=\"{}\" y=\"{}\" font-size=\"12\" font-weight=\"bold\" \
+             text-anchor=\"{anchor}\" font-family=\"sans-serif\" stroke=\"white\" \
+             stroke-width=\"3\" paint-order=\"stroke\">{}</text>",
+            num(tx),
+            num(y - 6.0),
+            crate::svg::escape(&m.name)
+        ));
+    }
+    svg.close_group();
+}
+
+/// Writes room names centred on their points, in grey (picture coordinates), inside a group
+/// `class="rooms"`.
+pub fn draw_room_names(svg: &mut Svg, view: &View, rooms: &[Mark]) {
+    if rooms.is_empty() {
+        return;
+    }
+    svg.open_group("class=\"rooms\"");
+    for m in rooms {
+        let (x, y) = view.px(m.at);
+        svg.raw(&format!(
+            "<text x=\"{}\" y=\"{}\" font-size=\"11\" font-style=\"italic\" \
+             text-anchor=\"middle\" fill=\"#444444\" font-family=\"sans-serif\">{}</text>",
+            num(x),
+            num(y + 4.0),
+            crate::svg::escape(&m.name)
+        ));
+    }
+    svg.close_group();
+}
+
 /// Three significant digits.
 fn sig(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
@@ -243,8 +369,15 @@ pub struct HeatmapOptions {
     pub title: String,
     /// Pixels of the picture's larger side (default: 900).
     pub max_px: f64,
-    /// Rate at the top of the colour scale; `None` uses the largest observed rate.
+    /// Rate at the top of the colour scale; `None` uses the largest observed rate. Give the
+    /// same value to every map of a set that is to be compared.
     pub scale_max: Option<f64>,
+    /// Written under the colour bar's end (e.g. "one scale for the three hours").
+    pub scale_note: String,
+    /// Named points to mark on the map.
+    pub marks: Vec<Mark>,
+    /// Room names written (grey, unmarked) at the given points.
+    pub rooms: Vec<Mark>,
 }
 
 impl Default for HeatmapOptions {
@@ -253,8 +386,24 @@ impl Default for HeatmapOptions {
             title: String::new(),
             max_px: 900.0,
             scale_max: None,
+            scale_note: String::new(),
+            marks: Vec::new(),
+            rooms: Vec::new(),
         }
     }
+}
+
+/// The largest rate of `bin` over the observed cells (what [`rate_heatmap`] puts at the top of
+/// its scale when no `scale_max` is given).
+pub fn largest_rate(model: &PeopleModel, bin: usize) -> f64 {
+    let field = model.rate_field(bin);
+    field
+        .rates()
+        .iter()
+        .enumerate()
+        .filter(|&(c, _)| model.is_observed(c, bin))
+        .map(|(_, &r)| r)
+        .fold(0.0, f64::max)
 }
 
 /// An SVG heat map of the rates of `bin` over `map` (or over the model's grid alone).
@@ -276,13 +425,14 @@ pub fn rate_heatmap(
     }
     let (left, top) = (10.0, 34.0);
     let view = View::fit(min, max, options.max_px, left, top);
-    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 50.0);
+    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 78.0);
     svg.rect(0.0, 0.0, svg.width(), svg.height(), "fill=\"white\"");
     svg.text(left, 22.0, 14.0, "start", &options.title);
     let observed: Vec<bool> = (0..g.len()).map(|c| model.is_observed(c, bin)).collect();
     let field = model.rate_field(bin);
-    let largest = field.rates().iter().copied().fold(0.0, f64::max);
-    let scale_max = options.scale_max.unwrap_or(largest);
+    let scale_max = options
+        .scale_max
+        .unwrap_or_else(|| largest_rate(model, bin));
     svg.open_group(&view.world_transform());
     if let Some(m) = map {
         draw_map(&mut svg, m);
@@ -303,16 +453,29 @@ pub fn rate_heatmap(
     );
     svg.polyline(&corners, &style);
     svg.close_group();
+    draw_room_names(&mut svg, &view, &options.rooms);
+    draw_marks(&mut svg, &view, &options.marks);
     let n_obs = observed.iter().filter(|&&o| o).count();
     let y = top + view.height_px() + 12.0;
-    draw_legend(&mut svg, left, y, 240.0_f64.min(view.width_px()), scale_max);
+    let bar = 240.0_f64.min(view.width_px() * 0.45);
+    svg.open_group("class=\"legend\"");
+    draw_colour_bar(&mut svg, left, y, bar, scale_max);
+    if !options.scale_note.is_empty() {
+        svg.text(left, y + 40.0, 11.0, "start", &options.scale_note);
+    }
+    svg.close_group();
+    draw_scale_bar(&mut svg, &view, left + view.width_px(), y + 12.0);
     svg.text(
         left + view.width_px(),
-        y + 26.0,
+        y + 40.0,
         11.0,
         "end",
-        &format!("{n_obs} of {} cells observed", g.len()),
+        &format!(
+            "{n_obs} of {} cells observed; blue line: model grid",
+            g.len()
+        ),
     );
+    draw_map_key(&mut svg, left, y + 50.0, "free, not observed");
     svg.finish()
 }
 
@@ -347,11 +510,31 @@ mod tests {
         let a = rate_heatmap(Some(&map), &model, 5, &opts);
         let b = rate_heatmap(Some(&map), &model, 5, &opts);
         assert_eq!(a, b);
-        // Two cells + the white background + 20 legend steps + the legend frame.
-        assert_eq!(a.matches("<rect").count(), 2 + 1 + 20 + 1);
+        // Two cells + the white background + 20 legend steps + the legend frame + the scale
+        // bar's two halves + the map key's three swatches.
+        assert_eq!(a.matches("<rect").count(), 2 + 1 + 20 + 1 + 2 + 3);
         assert!(a.contains("data:image/png;base64,iVBORw0KGgo"));
         assert!(a.contains(&rgb(heat_colour(1.0))));
-        assert!(a.contains(">2 of 50 cells observed<"));
+        assert!(a.contains(">2 of 50 cells observed; blue line: model grid<"));
+        assert!(a.contains("class=\"scale-bar\"") && a.contains(">free, not observed<"));
+        // The 10 m × 5 m map: a scale bar of 1 m (about a sixth of the width, rounded down).
+        assert!(a.contains(">1 m<"), "{a}");
+        // A given scale maximum is used as is (shared between maps), marks are drawn.
+        let shared = rate_heatmap(
+            Some(&map),
+            &model,
+            5,
+            &HeatmapOptions {
+                scale_max: Some(1.0),
+                marks: vec![Mark {
+                    name: "stor".into(),
+                    at: Point::new(3.0, 3.0),
+                }],
+                ..HeatmapOptions::default()
+            },
+        );
+        assert!(shared.contains(">1.00 /s (3600 /h)<"), "{shared}");
+        assert!(shared.contains(">stor</text>"));
         let none = rate_heatmap(None, &model, 0, &HeatmapOptions::default());
         assert!(!none.contains("<image"));
     }

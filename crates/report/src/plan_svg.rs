@@ -6,7 +6,7 @@ use person_search_core::grid::OccupancyGrid;
 use person_search_core::model::RateField;
 use person_search_core::planner::{Plan, Step};
 
-use crate::heatmap::{View, draw_legend, draw_map, draw_rates};
+use crate::heatmap::{View, draw_legend, draw_map, draw_map_key, draw_rates, draw_scale_bar};
 use crate::svg::{Svg, num};
 
 /// Colour of a strategy in every figure (the paper's palette order).
@@ -15,7 +15,7 @@ pub fn strategy_colour(id: &str) -> &'static str {
         "psbt" => "#00509b",
         "psbt-exact" => "#4dbeee",
         "gm" => "#e77b29",
-        "gc" => "#edb120",
+        "gc" => "#8c564b",
         "rnd" => "#7e2f8e",
         "w" => "#77ac30",
         "nw" => "#c82820",
@@ -33,6 +33,8 @@ pub struct PlanPictureOptions {
     pub max_px: f64,
     /// Detection radius drawn around waits, in metres (default: 2).
     pub detection_radius: f64,
+    /// The strategy's name as the other figures write it (default: its id).
+    pub label: String,
 }
 
 impl Default for PlanPictureOptions {
@@ -41,6 +43,7 @@ impl Default for PlanPictureOptions {
             title: String::new(),
             max_px: 900.0,
             detection_radius: 2.0,
+            label: String::new(),
         }
     }
 }
@@ -57,7 +60,7 @@ pub fn plan_picture(
     let (min, max) = map.geometry().world_bounds();
     let (left, top) = (10.0, 34.0);
     let view = View::fit(min, max, options.max_px, left, top);
-    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 56.0);
+    let mut svg = Svg::new(view.width_px() + 2.0 * left, view.height_px() + top + 100.0);
     svg.rect(0.0, 0.0, svg.width(), svg.height(), "fill=\"white\"");
     svg.text(left, 22.0, 14.0, "start", &options.title);
     let largest = rates.rates().iter().copied().fold(0.0, f64::max);
@@ -109,29 +112,54 @@ pub fn plan_picture(
     }
     svg.close_group();
 
-    // Places and labels in picture coordinates (text must not be mirrored).
+    // Places and labels in picture coordinates (text must not be mirrored). Places the tree
+    // visits (searched to or waited at) are filled; sampled places it does not use are hollow
+    // grey.
+    let used: Vec<bool> = (0..plan.actions.places.len())
+        .map(|k| {
+            plan.tree.steps.iter().any(|s| match *s {
+                Step::Wait { place } => place == k,
+                Step::Search { from, to } => from == k || to == k,
+            })
+        })
+        .collect();
     for (k, place) in plan.actions.places.iter().enumerate() {
         let (x, y) = view.px(place.point);
         if k == 0 {
-            svg.rect(
-                x - 6.0,
-                y - 6.0,
-                12.0,
-                12.0,
-                "fill=\"black\" stroke=\"white\" stroke-width=\"1.5\"",
-            );
-        } else {
+            help_marker(&mut svg, x, y);
+        } else if used[k] {
             svg.circle(
                 x,
                 y,
                 5.0,
                 &format!("fill=\"{colour}\" stroke=\"white\" stroke-width=\"1.5\""),
             );
+        } else {
+            svg.circle(x, y, 4.0, UNUSED_STYLE);
         }
-        svg.text(x + 8.0, y - 8.0, 12.0, "start", &place.id);
+        svg.raw(&format!(
+            "<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"start\" \
+             font-family=\"sans-serif\" fill=\"{}\" stroke=\"white\" stroke-width=\"3\" \
+             paint-order=\"stroke\">{}</text>",
+            num(x + 8.0),
+            num(y - 8.0),
+            if k == 0 || used[k] {
+                "black"
+            } else {
+                "#777777"
+            },
+            crate::svg::escape(&place.id)
+        ));
     }
     let y = top + view.height_px() + 12.0;
-    draw_legend(&mut svg, left, y, 240.0_f64.min(view.width_px()), largest);
+    draw_legend(
+        &mut svg,
+        left,
+        y,
+        240.0_f64.min(view.width_px() * 0.45),
+        largest,
+    );
+    draw_scale_bar(&mut svg, &view, left + view.width_px(), y + 12.0);
     let order: Vec<&str> = plan
         .tree
         .steps
@@ -143,15 +171,83 @@ pub fn plan_picture(
         .collect();
     svg.text(
         left + view.width_px(),
-        y + 26.0,
+        y + 34.0,
         11.0,
         "end",
         &format!(
-            "{}: {} ({} steps); black square: help location",
-            plan.strategy.id(),
+            "{}: {} ({} steps), then return",
+            if options.label.is_empty() {
+                plan.strategy.id()
+            } else {
+                &options.label
+            },
             order.join(", "),
             order.len()
         ),
     );
+    // What the marks mean.
+    let ly = y + 50.0;
+    svg.open_group("class=\"legend\"");
+    let mut x = left;
+    let entry = |svg: &mut Svg, x: &mut f64, text: &str, swatch: &dyn Fn(&mut Svg, f64)| {
+        swatch(svg, *x);
+        svg.text(*x + 26.0, ly + 4.0, 11.0, "start", text);
+        *x += 36.0 + 6.0 * text.chars().count() as f64;
+    };
+    entry(&mut svg, &mut x, "help location", &|svg, x| {
+        help_marker(svg, x + 10.0, ly);
+    });
+    entry(&mut svg, &mut x, "search path", &|svg, x| {
+        svg.line(
+            (x, ly),
+            (x + 22.0, ly),
+            &format!("stroke=\"{colour}\" stroke-width=\"3\" stroke-linecap=\"round\""),
+        );
+    });
+    let wait_text = format!(
+        "wait: crossed disc of the detection radius r = {} m",
+        options.detection_radius
+    );
+    entry(&mut svg, &mut x, &wait_text, &|svg, x| {
+        let (cx, r) = (x + 10.0, 8.0);
+        svg.circle(
+            cx,
+            ly,
+            r,
+            &format!(
+                "fill=\"{colour}\" fill-opacity=\"0.12\" stroke=\"{colour}\" stroke-width=\"1.5\""
+            ),
+        );
+        let d = r * std::f64::consts::FRAC_1_SQRT_2;
+        let st = format!("stroke=\"{colour}\" stroke-width=\"1.5\"");
+        svg.line((cx - d, ly - d), (cx + d, ly + d), &st);
+        svg.line((cx - d, ly + d), (cx + d, ly - d), &st);
+    });
+    entry(&mut svg, &mut x, "place visited", &|svg, x| {
+        svg.circle(
+            x + 10.0,
+            ly,
+            5.0,
+            &format!("fill=\"{colour}\" stroke=\"white\" stroke-width=\"1.5\""),
+        );
+    });
+    entry(&mut svg, &mut x, "sampled, not used", &|svg, x| {
+        svg.circle(x + 10.0, ly, 4.0, UNUSED_STYLE);
+    });
+    svg.close_group();
+    draw_map_key(&mut svg, left, ly + 18.0, "free, not observed");
     svg.finish()
+}
+
+const UNUSED_STYLE: &str = "fill=\"white\" stroke=\"#777777\" stroke-width=\"1.5\"";
+
+/// The help location's black square centred at `(x, y)` pixels.
+fn help_marker(svg: &mut Svg, x: f64, y: f64) {
+    svg.rect(
+        x - 6.0,
+        y - 6.0,
+        12.0,
+        12.0,
+        "fill=\"black\" stroke=\"white\" stroke-width=\"1.5\"",
+    );
 }

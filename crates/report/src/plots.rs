@@ -37,8 +37,14 @@ pub struct BoxPlotOptions {
     pub x_label: String,
     /// Label of the y axis.
     pub y_label: String,
-    /// y range; `None` fits the data (from 0).
+    /// y range; `None` fits the data (from 0, or on a log axis from the decade below the
+    /// smallest positive value).
     pub y_range: Option<(f64, f64)>,
+    /// A logarithmic y axis (for times with long tails); values ≤ 0 sit on the bottom edge.
+    pub log_y: bool,
+    /// What a box plot writes in place of a box whose group has no values (e.g. "no
+    /// successes").
+    pub empty_note: String,
     /// Picture width in pixels (default: 900).
     pub width: f64,
     /// Picture height in pixels (default: 420).
@@ -53,6 +59,8 @@ impl Default for BoxPlotOptions {
             x_label: String::new(),
             y_label: String::new(),
             y_range: None,
+            log_y: false,
+            empty_note: "no values".into(),
             width: 900.0,
             height: 420.0,
         }
@@ -85,7 +93,47 @@ fn label(v: f64, step: f64) -> String {
     } else {
         (-step.log10().floor()) as usize
     };
-    format!("{v:.decimals$}")
+    // `+ 0.0` turns -0 into 0.
+    format!("{:.decimals$}", v + 0.0)
+}
+
+/// Ticks of a log axis over `[y0, y1]` (both > 0): 1, 2, 5 × 10^k, or only the powers of ten
+/// when the range spans more than three decades.
+fn log_ticks(y0: f64, y1: f64) -> Vec<f64> {
+    let (k0, k1) = (y0.log10().floor() as i32, y1.log10().ceil() as i32);
+    let mantissas: &[f64] = if k1 - k0 > 3 {
+        &[1.0]
+    } else {
+        &[1.0, 2.0, 5.0]
+    };
+    let mut out = Vec::new();
+    for k in k0..=k1 {
+        for &m in mantissas {
+            let v = m * 10f64.powi(k);
+            if v >= y0 * (1.0 - 1e-9) && v <= y1 * (1.0 + 1e-9) {
+                out.push(v);
+            }
+        }
+    }
+    out
+}
+
+/// A tick label of a log axis: no decimals from 1 up, thousands separated by a thin space.
+fn log_label(v: f64) -> String {
+    if v >= 1.0 {
+        let digits = format!("{v:.0}");
+        let mut out = String::new();
+        for (k, c) in digits.chars().enumerate() {
+            if k > 0 && (digits.len() - k) % 3 == 0 {
+                out.push('\u{2009}');
+            }
+            out.push(c);
+        }
+        out
+    } else {
+        let decimals = (-v.log10().floor()) as usize;
+        format!("{v:.decimals$}")
+    }
 }
 
 /// The common canvas of both plots: white background, title, plot area with a y grid and
@@ -98,6 +146,7 @@ struct Frame {
     ph: f64,
     y0: f64,
     y1: f64,
+    log: bool,
     legend_x: f64,
 }
 
@@ -107,12 +156,28 @@ impl Frame {
     const TOP: f64 = 40.0;
     const BOTTOM: f64 = 78.0;
 
-    /// A canvas for `options` over its y range (or from 0 to just above `data_max`).
-    fn new(options: &BoxPlotOptions, data_max: f64) -> Self {
+    /// A canvas for `options` over its y range (or from 0 to just above `data_max`; on a log
+    /// axis from the decade at or below `data_min`, the smallest positive value, to the decade
+    /// at or above `data_max`).
+    fn new(options: &BoxPlotOptions, data_min: f64, data_max: f64) -> Self {
         let (w, h) = (options.width, options.height);
-        let (y0, y1) = options
-            .y_range
-            .unwrap_or((0.0, if data_max > 0.0 { data_max * 1.05 } else { 1.0 }));
+        let (y0, y1) = options.y_range.unwrap_or_else(|| {
+            if options.log_y {
+                let lo = if data_min.is_finite() && data_min > 0.0 {
+                    10f64.powf(data_min.log10().floor())
+                } else {
+                    1.0
+                };
+                let hi = if data_max > lo {
+                    10f64.powf(data_max.log10().ceil())
+                } else {
+                    lo * 10.0
+                };
+                (lo, hi)
+            } else {
+                (0.0, if data_max > 0.0 { data_max * 1.05 } else { 1.0 })
+            }
+        });
         let mut svg = Svg::new(w, h);
         svg.rect(0.0, 0.0, w, h, "fill=\"white\"");
         svg.text(Self::LEFT, 22.0, 14.0, "start", &options.title);
@@ -124,6 +189,7 @@ impl Frame {
             ph: h - Self::TOP - Self::BOTTOM,
             y0,
             y1,
+            log: options.log_y && y0 > 0.0 && y1 > y0,
             legend_x: Self::LEFT,
         };
         f.y_grid();
@@ -136,23 +202,40 @@ impl Frame {
 
     /// Pixel row of a y value (clamped to the range).
     fn y_px(&self, v: f64) -> f64 {
-        self.top + self.ph - (v.clamp(self.y0, self.y1) - self.y0) / self.span() * self.ph
+        let v = v.clamp(self.y0, self.y1);
+        let f = if self.log {
+            (v.log10() - self.y0.log10()) / (self.y1.log10() - self.y0.log10())
+        } else {
+            (v - self.y0) / self.span()
+        };
+        self.top + self.ph - f * self.ph
     }
 
     fn y_grid(&mut self) {
-        let span = self.span();
-        let step = tick_step(span);
-        let mut t = (self.y0 / step).ceil() * step;
-        while t <= self.y1 + 1e-9 * span {
+        let ticks: Vec<(f64, String)> = if self.log {
+            log_ticks(self.y0, self.y1)
+                .into_iter()
+                .map(|t| (t, log_label(t)))
+                .collect()
+        } else {
+            let span = self.span();
+            let step = tick_step(span);
+            let mut t = (self.y0 / step).ceil() * step;
+            let mut out = Vec::new();
+            while t <= self.y1 + 1e-9 * span {
+                out.push((t, label(t, step)));
+                t += step;
+            }
+            out
+        };
+        for (t, text) in ticks {
             let y = self.y_px(t);
             self.svg.line(
                 (self.left, y),
                 (self.left + self.pw, y),
                 "stroke=\"#dddddd\" stroke-width=\"1\"",
             );
-            self.svg
-                .text(self.left - 6.0, y + 4.0, 11.0, "end", &label(t, step));
-            t += step;
+            self.svg.text(self.left - 6.0, y + 4.0, 11.0, "end", &text);
         }
         self.svg.rect(
             self.left,
@@ -163,28 +246,35 @@ impl Frame {
         );
     }
 
-    /// Adds a legend entry; `swatch(svg, x, y)` draws its marker in a 22 × 12 box.
-    fn legend(&mut self, text: &str, swatch: impl FnOnce(&mut Svg, f64, f64)) {
+    /// Adds a legend entry; `swatch(svg, x, y)` draws its marker in a 22 × 12 box. The entries
+    /// form one group `class="legend"`.
+    ///
+    /// `swatch_width` is the marker's width: the text starts just after it, and the next entry
+    /// a clear gap after the text, so that each marker sits by its own label.
+    fn legend(&mut self, text: &str, swatch_width: f64, swatch: impl FnOnce(&mut Svg, f64, f64)) {
         let y = self.svg.height() - 18.0;
+        self.svg.open_group("class=\"legend\"");
         swatch(&mut self.svg, self.legend_x, y);
-        self.svg
-            .text(self.legend_x + 26.0, y + 1.0, 12.0, "start", text);
-        self.legend_x += 36.0 + 7.0 * text.chars().count() as f64;
+        let tx = self.legend_x + swatch_width + 5.0;
+        self.svg.text(tx, y + 1.0, 12.0, "start", text);
+        self.svg.close_group();
+        self.legend_x = tx + 7.0 * text.chars().count() as f64 + 22.0;
     }
 
-    /// Axis labels, then the document.
+    /// Axis labels (`class="x-label"`, `class="y-label"`), then the document.
     fn finish(mut self, options: &BoxPlotOptions) -> String {
         let (l, t, pw, ph) = (self.left, self.top, self.pw, self.ph);
-        self.svg.text(
-            l + pw / 2.0,
-            t + ph + 34.0,
-            12.0,
-            "middle",
-            &options.x_label,
-        );
         self.svg.raw(&format!(
-            "<text x=\"16\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" \
-             transform=\"rotate(-90 16 {})\" font-family=\"sans-serif\">{}</text>",
+            "<text class=\"x-label\" x=\"{}\" y=\"{}\" font-size=\"12\" \
+             text-anchor=\"middle\" font-family=\"sans-serif\">{}</text>",
+            num(l + pw / 2.0),
+            num(t + ph + 34.0),
+            escape(&options.x_label)
+        ));
+        self.svg.raw(&format!(
+            "<text class=\"y-label\" x=\"16\" y=\"{}\" font-size=\"12\" \
+             text-anchor=\"middle\" transform=\"rotate(-90 16 {})\" \
+             font-family=\"sans-serif\">{}</text>",
             num(t + ph / 2.0),
             num(t + ph / 2.0),
             escape(&options.y_label)
@@ -193,15 +283,19 @@ impl Frame {
     }
 }
 
-/// The SVG of a box plot.
+/// The SVG of a box plot. A group without values gets `options.empty_note` written upwards
+/// from the bottom of its column instead of a box.
 pub fn box_plot(series: &[BoxSeries], options: &BoxPlotOptions) -> String {
-    let data_max = series
-        .iter()
-        .flat_map(|s| s.samples.iter().flatten())
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
-    let mut f = Frame::new(options, data_max);
+    let values = || {
+        series
+            .iter()
+            .flat_map(|s| s.samples.iter().flatten())
+            .copied()
+            .filter(|v| v.is_finite())
+    };
+    let data_max = values().fold(0.0, f64::max);
+    let data_min = values().filter(|&v| v > 0.0).fold(f64::INFINITY, f64::min);
+    let mut f = Frame::new(options, data_min, data_max);
     let nc = options.categories.len().max(1);
     let ns = series.len().max(1);
     let cw = f.pw / nc as f64;
@@ -210,18 +304,29 @@ pub fn box_plot(series: &[BoxSeries], options: &BoxPlotOptions) -> String {
         let cx = f.left + cw * (c as f64 + 0.5);
         f.svg.text(cx, f.top + f.ph + 16.0, 11.0, "middle", cat);
         for (k, s) in series.iter().enumerate() {
-            let Some(values) = s.samples.get(c) else {
-                continue;
-            };
-            let Some(st) = Summary::of(values) else {
-                continue;
-            };
             let x = cx + (k as f64 - (ns as f64 - 1.0) / 2.0) * bw;
+            let values = s.samples.get(c).map_or(&[][..], Vec::as_slice);
+            let Some(st) = Summary::of(values) else {
+                let (bx, by) = (x + 4.0, f.top + f.ph - 6.0);
+                f.svg.raw(&format!(
+                    "<text class=\"empty-note\" x=\"{}\" y=\"{}\" font-size=\"10\" \
+                     text-anchor=\"start\" transform=\"rotate(-90 {} {})\" fill=\"{}\" \
+                     font-family=\"sans-serif\">{}: {}</text>",
+                    num(bx),
+                    num(by),
+                    num(bx),
+                    num(by),
+                    s.colour,
+                    escape(&s.label),
+                    escape(&options.empty_note)
+                ));
+                continue;
+            };
             draw_box(&mut f, x, bw * 0.4, &st, &s.colour, values);
         }
     }
     for s in series {
-        f.legend(&s.label, |svg, x, y| {
+        f.legend(&s.label, 12.0, |svg, x, y| {
             svg.rect(
                 x,
                 y - 9.0,
@@ -234,6 +339,9 @@ pub fn box_plot(series: &[BoxSeries], options: &BoxPlotOptions) -> String {
             );
         });
     }
+    let note = "box: quartiles; bar: median; whiskers: 1.5 IQR; circles: beyond";
+    let (w, h) = (f.svg.width(), f.svg.height());
+    f.svg.text(w - Frame::RIGHT, h - 4.0, 10.0, "end", note);
     f.finish(options)
 }
 
@@ -300,7 +408,7 @@ pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
         |it: &mut dyn Iterator<Item = f64>| it.filter(|x| x.is_finite()).fold(0.0, f64::max);
     let x_max = finite_max(&mut series.iter().flat_map(|s| s.x.iter().copied())).max(1e-9);
     let y_max = finite_max(&mut series.iter().flat_map(|s| s.y.iter().copied()));
-    let mut f = Frame::new(options, y_max);
+    let mut f = Frame::new(options, 0.0, y_max);
     let x_px = |f: &Frame, x: f64| f.left + x / x_max * f.pw;
     let xs = tick_step(x_max);
     let mut t = 0.0;
@@ -336,7 +444,7 @@ pub fn line_plot(series: &[LineSeries], options: &BoxPlotOptions) -> String {
     }
     for s in series {
         let st = style(s);
-        f.legend(&s.label, |svg, x, y| {
+        f.legend(&s.label, 22.0, |svg, x, y| {
             svg.line((x, y - 3.0), (x + 22.0, y - 3.0), &st);
         });
     }
@@ -356,7 +464,7 @@ pub fn reliability_plot(
         y_range: Some((0.0, 1.0)),
         ..options.clone()
     };
-    let mut f = Frame::new(&options, 1.0);
+    let mut f = Frame::new(&options, 0.0, 1.0);
     let x_px = |f: &Frame, x: f64| f.left + x.clamp(0.0, 1.0) * f.pw;
     let bottom = f.top + f.ph;
     for k in 1..bins.max(1) {
@@ -405,13 +513,17 @@ pub fn reliability_plot(
         };
         f.svg.text(x, ty, 11.0, "middle", &format!("n={}", b.runs));
     }
-    f.legend("perfect calibration", |svg, x, y| {
+    f.legend("perfect calibration", 22.0, |svg, x, y| {
         svg.line((x, y - 3.0), (x + 22.0, y - 3.0), diagonal);
     });
-    f.legend("realised share per bin, 95 % interval", |svg, x, y| {
-        svg.line((x + 11.0, y - 9.0), (x + 11.0, y + 3.0), &whisker);
-        svg.circle(x + 11.0, y - 3.0, 4.5, &dot);
-    });
+    f.legend(
+        "realised share per bin, 95 % interval",
+        22.0,
+        |svg, x, y| {
+            svg.line((x + 11.0, y - 9.0), (x + 11.0, y + 3.0), &whisker);
+            svg.circle(x + 11.0, y - 3.0, 4.5, &dot);
+        },
+    );
     f.finish(&options)
 }
 
@@ -471,6 +583,46 @@ mod tests {
             )
         );
         assert_eq!(tick_step(300.0), 50.0);
+    }
+
+    #[test]
+    fn log_axis_spreads_long_tails_and_empty_groups_are_marked() {
+        let series = vec![
+            BoxSeries {
+                label: "PSBT".into(),
+                colour: "#00509b".into(),
+                samples: vec![vec![30.0, 40.0, 50.0, 60.0, 4600.0]],
+            },
+            BoxSeries {
+                label: "W".into(),
+                colour: "#77ac30".into(),
+                samples: vec![vec![]],
+            },
+        ];
+        let opts = BoxPlotOptions {
+            categories: vec!["stor".into()],
+            x_label: "help location".into(),
+            y_label: "t_r (s), log scale".into(),
+            log_y: true,
+            empty_note: "no successes".into(),
+            ..BoxPlotOptions::default()
+        };
+        let a = box_plot(&series, &opts);
+        // Decades from 10 to 10 000 s; the quartiles 40–60 s span a visible height.
+        for tick in [">10<", ">100<", ">1\u{2009}000<", ">10\u{2009}000<"] {
+            assert!(a.contains(tick), "{tick}: {a}");
+        }
+        let f = Frame::new(&opts, 30.0, 4600.0);
+        assert!((f.y1, f.y0) == (10_000.0, 10.0));
+        assert!(f.y_px(40.0) - f.y_px(60.0) > 0.05 * f.ph);
+        assert!(a.contains(">W: no successes</text>"));
+        assert_eq!(a.matches("class=\"legend\"").count(), 2);
+        assert!(a.contains("class=\"x-label\"") && a.contains("class=\"y-label\""));
+        assert_eq!(log_ticks(1.0, 1000.0).len(), 10);
+        assert_eq!(
+            log_ticks(1.0, 1e5),
+            vec![1.0, 10.0, 100.0, 1000.0, 10_000.0, 100_000.0]
+        );
     }
 
     #[test]

@@ -30,8 +30,9 @@ use person_search_io::config::Config;
 use person_search_io::map::load_map;
 use person_search_io::model_file::{ModelMeta, write_model};
 use person_search_io::plan_file::InputsJson;
+use person_search_io::trials_file::method_name;
 use person_search_io::world::write_demo;
-use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
+use person_search_report::heatmap::{HeatmapOptions, Mark, largest_rate, rate_heatmap};
 use person_search_report::html::{Page, figure, para, pre, table};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
@@ -252,18 +253,47 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         bin: 0,
         rates,
     };
+    // The world's named places on every map; the two help locations are among them.
+    let marks: Vec<Mark> = demo
+        .world
+        .places()
+        .iter()
+        .map(|p| Mark {
+            name: p.name.clone(),
+            at: person_search_core::grid::Point::new(p.x, p.y),
+        })
+        .collect();
+    let rooms: Vec<Mark> = demo
+        .world
+        .building()
+        .rooms
+        .iter()
+        .filter(|r| !r.name.starts_with("office_"))
+        .map(|r| Mark {
+            name: r.name.clone(),
+            at: r.rect.centre(),
+        })
+        .collect();
     let heat_day = rate_heatmap(
         Some(&world.map.grid),
         &world.model,
         0,
         &HeatmapOptions {
             title: "learned people rate, whole-day model (model_day.json)".into(),
+            marks: marks.clone(),
+            rooms: rooms.clone(),
             ..HeatmapOptions::default()
         },
     );
     write_atomic(&model_dir.join("heat_day.svg"), heat_day.as_bytes())?;
     let mut heat_hours = Vec::new();
-    for (hour, label) in [(9usize, "09:00"), (12, "12:00"), (16, "16:00")] {
+    let hours = [(9usize, "09:00"), (12, "12:00"), (16, "16:00")];
+    // One colour scale for the hourly maps, so that they can be compared.
+    let shared_max = hours
+        .iter()
+        .map(|&(hour, _)| largest_rate(&hourly, hour))
+        .fold(0.0, f64::max);
+    for (hour, label) in hours {
         let svg = rate_heatmap(
             Some(&world.map.grid),
             &hourly,
@@ -274,7 +304,10 @@ pub fn run(a: &DemoArgs) -> Result<()> {
                     hour + 1
                 ),
                 max_px: 560.0,
-                ..HeatmapOptions::default()
+                scale_max: Some(shared_max),
+                scale_note: "one colour scale for the three hours".into(),
+                marks: marks.clone(),
+                rooms: rooms.clone(),
             },
         );
         write_atomic(
@@ -326,7 +359,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
                     &line_plot(
                         &[
                             LineSeries {
-                                label: "psbt, dtmc prediction".into(),
+                                label: "PSBT, dtmc prediction".into(),
                                 colour: strategy_colour("psbt").into(),
                                 dashed: false,
                                 x: pred.curves.times(),
@@ -342,9 +375,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
                         ],
                         &BoxPlotOptions {
                             title: format!("p_s,T(t) of the PSBT from {name}"),
-                            x_label: "t (s)".into(),
+                            x_label: "time t (s)".into(),
                             y_label: "p_s,T(t)".into(),
-                            y_range: Some((0.0, 1.0)),
+                            y_range: Some((-0.02, 1.04)),
                             width: 640.0,
                             height: 320.0,
                             ..BoxPlotOptions::default()
@@ -612,7 +645,7 @@ fn trials_section(
         .map(|r| {
             vec![
                 r.place.clone(),
-                r.strategy.clone(),
+                display_name(&r.strategy),
                 r.trials.to_string(),
                 format!("{:.1} %", 100.0 * r.p_success),
                 match (r.t_r_mean, r.t_r_std) {
@@ -632,7 +665,7 @@ fn trials_section(
             .map(|r| {
                 vec![
                     HELP.get(r.place).copied().unwrap_or("?").to_string(),
-                    r.strategy.id().to_string(),
+                    method_name(r.strategy).to_string(),
                     r.ends[0].to_string(),
                     r.ends[1].to_string(),
                     r.ends[2].to_string(),
@@ -752,7 +785,7 @@ fn calibration_section(
         .map(|r| {
             vec![
                 r.place.clone(),
-                r.strategy.clone(),
+                display_name(&r.strategy),
                 r.runs.to_string(),
                 format!("{:.2}", r.predicted_p_success),
                 format!("{:.2}", r.exact_p_success),
@@ -824,6 +857,11 @@ struct TrialRow {
     exact_p_success: Option<f64>,
 }
 
+/// The name the figures and tables use for a strategy id (`psbt` → `PSBT`).
+fn display_name(id: &str) -> String {
+    Strategy::from_id(id).map_or_else(|| id.to_string(), |s| method_name(s).to_string())
+}
+
 /// The evaluation summary as HTML tables.
 fn evaluation_tables(summary: &person_search_core::evaluate::EvalSummary) -> String {
     let header: Vec<String> = std::iter::once("strategy".to_string())
@@ -844,7 +882,7 @@ fn evaluation_tables(summary: &person_search_core::evaluate::EvalSummary) -> Str
                 } else {
                     (&st.p_success, &st.mtts)
                 };
-                std::iter::once(st.strategy.id().to_string())
+                std::iter::once(method_name(st.strategy).to_string())
                     .chain(ps.iter().map(|b| cell(b, 3)))
                     .chain(std::iter::once(
                         mt.as_ref().map_or_else(|| "–".into(), |m| cell(m, 1)),
@@ -859,10 +897,10 @@ fn evaluation_tables(summary: &person_search_core::evaluate::EvalSummary) -> Str
         .map(|c| {
             vec![
                 format!("{:.0} s", c.t),
-                c.best_other.id().to_string(),
+                method_name(c.best_other).to_string(),
                 format!("{:+.4}", c.mean_difference),
                 format!("{:+.1} %", c.relative_percent),
-                c.exact_best_other.id().to_string(),
+                method_name(c.exact_best_other).to_string(),
                 format!("{:+.4}", c.exact_mean_difference),
                 c.psbt_at_least_w
                     .map_or_else(|| "–".into(), |f| format!("{:.1} %", 100.0 * f)),
@@ -976,7 +1014,7 @@ fn page(
             .filter(|r| r.place == *name)
             .map(|r| {
                 vec![
-                    r.strategy.clone(),
+                    display_name(&r.strategy),
                     format!("{:.3}", r.p_success_t_max),
                     r.mean_time_to_success
                         .map_or_else(|| "–".into(), |t| format!("{t:.1}")),

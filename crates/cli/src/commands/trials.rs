@@ -553,7 +553,9 @@ pub fn time_figure(trials: &Trials, strategies: &[Strategy]) -> String {
             ),
             categories: trials.places.iter().map(|p| p.name.clone()).collect(),
             x_label: "help location".into(),
-            y_label: "t_r [s]".into(),
+            y_label: "t_r (s), log scale".into(),
+            log_y: true,
+            empty_note: "no successes".into(),
             ..BoxPlotOptions::default()
         },
     )

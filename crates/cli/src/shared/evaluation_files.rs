@@ -6,6 +6,7 @@ use person_search_core::planner::Strategy;
 use person_search_io::eval_file::{
     SUMMARY_SCHEMA, SummaryJson, paper_medians, results_csv, summary_md,
 };
+use person_search_io::trials_file::method_name;
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot};
 
@@ -23,7 +24,7 @@ pub fn success_figure(
         .iter()
         .enumerate()
         .map(|(k, s)| BoxSeries {
-            label: s.id().to_string(),
+            label: method_name(*s).to_string(),
             colour: strategy_colour(s.id()).to_string(),
             samples: (0..summary_times.len())
                 .map(|t| {
@@ -47,9 +48,10 @@ pub fn success_figure(
         &BoxPlotOptions {
             title: title.to_string(),
             categories: summary_times.iter().map(|t| format!("{t:.0} s")).collect(),
-            x_label: "time t".into(),
+            x_label: "time t (s)".into(),
             y_label: "p_s,T(t)".into(),
-            y_range: Some((0.0, 1.0)),
+            // Headroom, so that boxes at 0 and 1 are not drawn on the frame.
+            y_range: Some((-0.02, 1.04)),
             ..BoxPlotOptions::default()
         },
     )
@@ -64,7 +66,7 @@ fn mtts_figure(
         .iter()
         .enumerate()
         .map(|(k, s)| BoxSeries {
-            label: s.id().to_string(),
+            label: method_name(*s).to_string(),
             colour: strategy_colour(s.id()).to_string(),
             samples: vec![
                 results
@@ -86,7 +88,10 @@ fn mtts_figure(
                 "μ_T⁻¹ by the strategy's engine".into(),
                 "exact mean time to success".into(),
             ],
-            y_label: "seconds".into(),
+            x_label: "analysis".into(),
+            y_label: "expected time to success (s), log scale".into(),
+            log_y: true,
+            empty_note: "no pose with a finite time".into(),
             ..BoxPlotOptions::default()
         },
     )

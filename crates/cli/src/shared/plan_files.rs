@@ -8,6 +8,7 @@ use person_search_io::atomic::write_atomic;
 use person_search_io::bt_xml::{ExportOptions, export, facing_yaws, write_tree};
 use person_search_io::config::Config;
 use person_search_io::plan_file::{InputsJson, plan_json};
+use person_search_io::trials_file::method_name;
 use person_search_report::plan_svg::{PlanPictureOptions, plan_picture};
 use person_search_sbt::Engine;
 
@@ -61,10 +62,10 @@ impl PlanFiles {
         let parameters = serde_json::to_value(&config.planner)?;
         let json = json_text(&plan_json(plan, &prediction, &exact, parameters, inputs))?;
         let title = format!(
-            "{} from {} at bin {}: p_s,T({t_max} s) = {p_tmax:.3} ({}), exact {:.3}",
-            plan.strategy.id(),
+            "{} from {}, {}: p_s,T({t_max} s) = {p_tmax:.3} ({}), exact {:.3}",
+            method_name(plan.strategy),
             plan.actions.places[0].id,
-            plan.bin,
+            bin_text(world.model.bins(), plan.bin),
             engine.name(),
             headline.2
         );
@@ -76,6 +77,7 @@ impl PlanFiles {
             &PlanPictureOptions {
                 title,
                 detection_radius: config.planner.actions.detection_radius,
+                label: method_name(plan.strategy).to_string(),
                 ..PlanPictureOptions::default()
             },
         );
@@ -96,5 +98,27 @@ impl PlanFiles {
         write_atomic(&dir.join("plan.json"), self.json.as_bytes())?;
         write_atomic(&dir.join("plan.svg"), self.svg.as_bytes())?;
         Ok(())
+    }
+}
+
+/// A model's time bin in words: "whole-day model" for a model with one bin (so that bin 0 does
+/// not read as midnight), else the bin's span of the day, e.g. "09:00–10:00 (bin 9)".
+pub fn bin_text(bins: &person_search_core::model::TimeBins, bin: usize) -> String {
+    if bins.count() == 1 {
+        return "whole-day model".to_string();
+    }
+    let hhmm = |t: f64| {
+        let m = (t / 60.0).round() as u64;
+        format!("{:02}:{:02}", (m / 60) % 24, m % 60)
+    };
+    let start = bin as f64 * bins.bin_length();
+    if (bins.period() - 86_400.0).abs() < 1e-9 {
+        format!(
+            "{}–{} (bin {bin})",
+            hhmm(start),
+            hhmm(start + bins.bin_length())
+        )
+    } else {
+        format!("bin {bin} ({start} s to {} s)", start + bins.bin_length())
     }
 }
