@@ -38,13 +38,14 @@
 //! Loading refuses unknown keys, a wrong schema, missing keys and every invalid value, naming
 //! the file and the field (`alpha[3][17]`).
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use person_search_core::grid::GridGeometry;
 use person_search_core::model::found::{FoundCounts, HEADINGS};
 use person_search_core::model::{
-    FoundLayer, FoundParams, LearnParams, ModelError, ModelParams, PeopleModel,
+    FoundLayer, FoundParams, LearnParams, ModelError, ModelParams, PeopleModel, TimeBins,
 };
 use serde::Deserialize;
 use serde_json::value::RawValue;
@@ -352,7 +353,7 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
 
 /// Parses the `found` object of a model file.
 fn parse_found(
-    raw: &RawValue,
+    raw: &str,
     cells: usize,
     bins: usize,
     err: &dyn Fn(&str, String) -> ModelFileError,
@@ -495,14 +496,312 @@ pub fn read_model(file: &Path) -> Result<(PeopleModel, ModelMeta), ModelFileErro
     parse_model(file, &text)
 }
 
+/// Reads a model file for planning one bin: `keep` is given the file's time bins and names the
+/// bin a plan needs (or `None` for all). Only that bin's α and β are converted to numbers; the
+/// other bins' values are checked as [`read_model`] checks them (every value a JSON number,
+/// finite, α ≥ 0, β > 0, the right counts) without keeping them: in the returned model they
+/// hold the prior (α₀, β₀). The kept bin, the found-person layer, the grid, the time bins and
+/// the metadata are exactly [`read_model`]'s; a file [`read_model`] refuses is refused with
+/// the same error (anything unusual is handed to the full parser).
+///
+/// # Errors
+/// As [`read_model`].
+pub fn read_model_bin(
+    file: &Path,
+    keep: &dyn Fn(&TimeBins) -> Option<usize>,
+) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
+    let text =
+        crate::input::read_text_limited(file, crate::input::InputKind::Model).map_err(|cause| {
+            ModelFileError::Io {
+                file: file.to_path_buf(),
+                cause,
+            }
+        })?;
+    parse_model_bin(file, &text, keep)
+}
+
+/// [`read_model_bin`] on file text; `file` is used in messages only.
+///
+/// # Errors
+/// As [`read_model`].
+pub fn parse_model_bin(
+    file: &Path,
+    text: &str,
+    keep: &dyn Fn(&TimeBins) -> Option<usize>,
+) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
+    let fast = top_level(text).and_then(|top| {
+        // Duplicate keys: the top level is checked by `top_level`; the α and β arrays hold no
+        // objects once `scan_bins` accepts them; every other value is checked here.
+        let small_ok = top
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "alpha" | "beta"))
+            .all(|(_, v)| crate::json::check_unique_keys(v).is_ok());
+        small_ok.then_some(top)
+    });
+    match fast.map(|top| build_model(file, &top, keep)) {
+        Some(Ok(done)) => Ok(done),
+        // Anything the fast path does not accept: the full parser decides (and names the
+        // error exactly as `read_model` does).
+        _ => parse_model(file, text),
+    }
+}
+
+const fn is_ws(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\n' | b'\r')
+}
+
+fn skip_ws(b: &[u8], mut i: usize) -> usize {
+    while i < b.len() && is_ws(b[i]) {
+        i += 1;
+    }
+    i
+}
+
+/// The top-level object of a model file as key → value text, when it is a JSON object with
+/// distinct plain keys (no escapes) and nothing but whitespace after it; `None` otherwise. The
+/// values are only delimited here (strings, brackets), not checked: each is parsed later.
+fn top_level(text: &str) -> Option<BTreeMap<String, &str>> {
+    let b = text.as_bytes();
+    let mut i = skip_ws(b, 0);
+    if b.get(i) != Some(&b'{') {
+        return None;
+    }
+    i = skip_ws(b, i + 1);
+    let mut out = BTreeMap::new();
+    if b.get(i) == Some(&b'}') {
+        return (skip_ws(b, i + 1) == b.len()).then_some(out);
+    }
+    loop {
+        if b.get(i) != Some(&b'"') {
+            return None;
+        }
+        let start = i + 1;
+        let mut j = start;
+        while j < b.len() && b[j] != b'"' {
+            if b[j] == b'\\' || b[j] < 0x20 {
+                return None;
+            }
+            j += 1;
+        }
+        let key = text.get(start..j)?;
+        i = skip_ws(b, j + 1);
+        if b.get(i) != Some(&b':') {
+            return None;
+        }
+        i = skip_ws(b, i + 1);
+        let end = if matches!(key, "alpha" | "beta") {
+            bins_end(text, i)?
+        } else {
+            value_end(b, i)?
+        };
+        if out.insert(key.to_string(), text.get(i..end)?).is_some() {
+            return None;
+        }
+        i = skip_ws(b, end);
+        match b.get(i) {
+            Some(b',') => i = skip_ws(b, i + 1),
+            Some(b'}') => return (skip_ws(b, i + 1) == b.len()).then_some(out),
+            _ => return None,
+        }
+    }
+}
+
+/// The end of an array of arrays of numbers starting at `i`, found by the inner arrays'
+/// closing brackets alone (checked by [`scan_bins`] later).
+fn bins_end(text: &str, i: usize) -> Option<usize> {
+    let b = text.as_bytes();
+    if b.get(i) != Some(&b'[') {
+        return None;
+    }
+    let mut k = skip_ws(b, i + 1);
+    loop {
+        match b.get(k)? {
+            b']' => return Some(k + 1),
+            b'[' => {
+                // `str::find` of one byte is a fast memchr.
+                k += text.get(k..)?.find(']')? + 1;
+                k = skip_ws(b, k);
+                match b.get(k)? {
+                    b',' => k = skip_ws(b, k + 1),
+                    b']' => return Some(k + 1),
+                    _ => return None,
+                }
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// The end of the JSON value starting at `i` (delimited by strings and brackets only).
+fn value_end(b: &[u8], i: usize) -> Option<usize> {
+    // The end of the string whose opening quote is at `k`.
+    let string_end = |mut k: usize| -> Option<usize> {
+        k += 1;
+        while k < b.len() && b[k] != b'"' {
+            k += if b[k] == b'\\' { 2 } else { 1 };
+        }
+        (k < b.len()).then_some(k + 1)
+    };
+    match *b.get(i)? {
+        b'"' => string_end(i),
+        b'[' | b'{' => {
+            let mut depth = 0usize;
+            let mut k = i;
+            while k < b.len() {
+                match b[k] {
+                    b'"' => {
+                        k = string_end(k)?;
+                        continue;
+                    }
+                    b'[' | b'{' => depth += 1,
+                    b']' | b'}' => {
+                        depth = depth.checked_sub(1)?;
+                        if depth == 0 {
+                            return Some(k + 1);
+                        }
+                    }
+                    _ => {}
+                }
+                k += 1;
+            }
+            None
+        }
+        _ => {
+            let mut k = i;
+            while k < b.len() && !matches!(b[k], b',' | b'}' | b']') && !is_ws(b[k]) {
+                k += 1;
+            }
+            (k > i).then_some(k)
+        }
+    }
+}
+
+/// The α (`alpha`) or β values of an array of `bins` arrays of `cells` numbers, keeping only
+/// bin `keep` (parsed by serde, as [`parse_model`] does) and `prior` in every other bin, whose
+/// values are checked without being kept: every one a JSON number that is finite and ≥ 0 (α)
+/// or > 0 (β). `None` if anything is otherwise (the full parser then gives the error).
+fn scan_bins(
+    text: &str,
+    alpha: bool,
+    bins: usize,
+    cells: usize,
+    keep: usize,
+    prior: f64,
+) -> Option<Vec<f64>> {
+    let b = text.as_bytes();
+    let valid = |v: f64| v.is_finite() && if alpha { v >= 0.0 } else { v > 0.0 };
+    if b.first() != Some(&b'[') {
+        return None;
+    }
+    let mut out = Vec::with_capacity(cells * bins);
+    let mut i = skip_ws(b, 1);
+    for bin in 0..bins {
+        if bin > 0 {
+            if b.get(i) != Some(&b',') {
+                return None;
+            }
+            i = skip_ws(b, i + 1);
+        }
+        if b.get(i) != Some(&b'[') {
+            return None;
+        }
+        let start = i;
+        // The bin's closing bracket: a bin holds numbers, commas and whitespace only.
+        let close = start + 1 + text.get(start + 1..)?.find(']')?;
+        let inner = &b[start + 1..close];
+        if bin == keep {
+            let values: Vec<f64> = serde_json::from_str(text.get(start..=close)?).ok()?;
+            if values.len() != cells || !values.iter().all(|&v| valid(v)) {
+                return None;
+            }
+            out.extend_from_slice(&values);
+        } else {
+            if scan_numbers(inner, alpha)? != cells {
+                return None;
+            }
+            out.resize(out.len() + cells, prior);
+        }
+        i = skip_ws(b, close + 1);
+    }
+    (b.get(i) == Some(&b']') && i + 1 == b.len()).then_some(out)
+}
+
+/// Counts the comma-separated JSON numbers of `inner` (the inside of one bin's array),
+/// checking each: a plain decimal without sign or exponent and with at most 24 characters is
+/// finite and ≥ 0 (and > 0 when it has a non-zero digit); any other token is parsed by serde
+/// and checked. `None` if a token is not a number or not valid (β must be > 0 unless `alpha`).
+fn scan_numbers(inner: &[u8], alpha: bool) -> Option<usize> {
+    let mut count = 0usize;
+    let mut i = skip_ws(inner, 0);
+    if i == inner.len() {
+        return Some(0);
+    }
+    // Runs of `1,` (cells at a prior of 1), eight bytes at a time.
+    const ONES: u64 = u64::from_le_bytes(*b"1,1,1,1,");
+    loop {
+        while let Some(chunk) = inner.get(i..i + 9) {
+            let word = u64::from_le_bytes(chunk[..8].try_into().unwrap_or_default());
+            if word != ONES {
+                break;
+            }
+            i += 8;
+            count += 4;
+        }
+        let start = i;
+        while i < inner.len() && !matches!(inner[i], b',') && !is_ws(inner[i]) {
+            i += 1;
+        }
+        let tok = &inner[start..i];
+        if !plain_number(tok, alpha) {
+            let v: f64 = serde_json::from_slice(tok).ok()?;
+            if !(v.is_finite() && if alpha { v >= 0.0 } else { v > 0.0 }) {
+                return None;
+            }
+        }
+        count += 1;
+        i = skip_ws(inner, i);
+        if i == inner.len() {
+            return Some(count);
+        }
+        if inner[i] != b',' {
+            return None;
+        }
+        i = skip_ws(inner, i + 1);
+        if i == inner.len() {
+            return None;
+        }
+    }
+}
+
+/// Whether `tok` is `0` or `[1-9][0-9]*`, optionally followed by `.[0-9]+`, at most 24
+/// characters, and (for β, `alpha` false) not zero: such a number is finite, ≥ 0, and > 0 when
+/// not zero.
+fn plain_number(tok: &[u8], alpha: bool) -> bool {
+    if tok.is_empty() || tok.len() > 24 {
+        return false;
+    }
+    let (int, frac) = match tok.iter().position(|&c| c == b'.') {
+        Some(p) => (&tok[..p], Some(&tok[p + 1..])),
+        None => (tok, None),
+    };
+    let digits = |d: &[u8]| !d.is_empty() && d.iter().all(u8::is_ascii_digit);
+    if !digits(int) || (int.len() > 1 && int[0] == b'0') {
+        return false;
+    }
+    if frac.is_some_and(|f| !digits(f)) {
+        return false;
+    }
+    alpha || tok.iter().any(|&c| (b'1'..=b'9').contains(&c))
+}
+
 /// Parses one top-level field, naming it in the error.
 fn parse<'a, T: Deserialize<'a>>(
-    raw: &'a RawValue,
+    raw: &'a str,
     key: &str,
     what: &str,
     err: &dyn Fn(&str, String) -> ModelFileError,
 ) -> Result<T, ModelFileError> {
-    serde_json::from_str(raw.get()).map_err(|e| err(key, format!("expected {what}: {e}")))
+    serde_json::from_str(raw).map_err(|e| err(key, format!("expected {what}: {e}")))
 }
 
 /// Parses and validates model file text; `file` is used in messages only.
@@ -510,16 +809,11 @@ fn parse<'a, T: Deserialize<'a>>(
 /// # Errors
 /// As [`read_model`].
 pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
-    let field_err = |field: &str, reason: String| ModelFileError::Field {
-        file: file.to_path_buf(),
-        field: field.to_string(),
-        reason,
-    };
     crate::json::check_unique_keys(text).map_err(|reason| ModelFileError::Syntax {
         file: file.to_path_buf(),
         reason,
     })?;
-    let top: std::collections::BTreeMap<String, &RawValue> =
+    let top: BTreeMap<String, &RawValue> =
         serde_json::from_str(text).map_err(|e| ModelFileError::Syntax {
             file: file.to_path_buf(),
             reason: if e.is_data() {
@@ -528,6 +822,24 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
                 e.to_string()
             },
         })?;
+    let top: BTreeMap<String, &str> = top.into_iter().map(|(k, v)| (k, v.get())).collect();
+    build_model(file, &top, &|_| None)
+}
+
+/// The model from the top-level fields of its file (`top`: key → JSON text). When `keep`
+/// names a bin (given the file's time bins), only that bin's α and β are converted and
+/// checked by serde; the other bins' values must pass [`scan_bins`] (else `None` is returned
+/// as a parse error would be, and the caller parses the whole file) and hold the prior.
+fn build_model(
+    file: &Path,
+    top: &BTreeMap<String, &str>,
+    keep: &dyn Fn(&TimeBins) -> Option<usize>,
+) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
+    let field_err = |field: &str, reason: String| ModelFileError::Field {
+        file: file.to_path_buf(),
+        field: field.to_string(),
+        reason,
+    };
     if let Some(k) = top.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(field_err(
             k,
@@ -547,7 +859,7 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
         });
     }
     let source: String = match top.get("source") {
-        Some(raw) => parse(raw, "source", "a string", &field_err)?,
+        Some(&raw) => parse(raw, "source", "a string", &field_err)?,
         None => String::new(),
     };
     let grid: RawGrid = parse(
@@ -565,7 +877,7 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
     let prior: RawPrior = parse(get("prior")?, "prior", "{alpha, beta}", &field_err)?;
     let max_variance: f64 = parse(get("max_variance")?, "max_variance", "a number", &field_err)?;
     let learning: Option<LearnParams> = match top.get("learning") {
-        Some(raw) => parse(
+        Some(&raw) => parse(
             raw,
             "learning",
             "null or the learning parameters",
@@ -621,8 +933,20 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
             .map_err(|e| field_err("found", e.to_string()))?;
     }
     let cells = geometry.len();
+    let kept = keep(&bins).filter(|&b| b < bins.count());
     let mut arrays = Vec::with_capacity(2);
     for key in ["alpha", "beta"] {
+        if let Some(b) = kept {
+            let prior = if key == "alpha" {
+                params.alpha0
+            } else {
+                params.beta0
+            };
+            let flat = scan_bins(get(key)?, key == "alpha", bins.count(), cells, b, prior)
+                .ok_or_else(|| field_err(key, "not in the fast path's form".to_string()))?;
+            arrays.push(flat);
+            continue;
+        }
         let nested: Vec<Vec<f64>> = parse(
             get(key)?,
             key,
@@ -670,7 +994,7 @@ pub fn parse_model(file: &Path, text: &str) -> Result<(PeopleModel, ModelMeta), 
     let alpha = arrays.pop().unwrap_or_default();
     let mut model = PeopleModel::from_parts(geometry, &params, alpha, beta)
         .map_err(|e| field_err("alpha/beta", e.to_string()))?;
-    if let Some(raw) = top.get("found") {
+    if let Some(&raw) = top.get("found") {
         if schema.as_str() == Some(MODEL_SCHEMA_V1) {
             return Err(field_err(
                 "found",

@@ -364,3 +364,94 @@ fn corrupt_files_are_refused_naming_the_field() {
     let err = read_model(Path::new("/nonexistent/m.json")).unwrap_err();
     assert!(matches!(err, ModelFileError::Io { .. }));
 }
+
+/// `parse_model_bin` keeps exactly the chosen bin (bit for bit), the prior elsewhere, and
+/// refuses every file `parse_model` refuses with the same message, corruptions in the bins it
+/// does not keep included.
+#[test]
+fn one_bin_reading_matches_the_full_parser() {
+    use person_search_io::model_file::parse_model_bin;
+    let f = Path::new("m.json");
+    let m = awkward_model();
+    let text = model_json(&m, &meta());
+    let cells = m.geometry().len();
+    for bin in 0..m.bins().count() {
+        let (one, one_meta) = parse_model_bin(f, &text, &|_| Some(bin)).unwrap();
+        assert_eq!(one_meta, meta());
+        assert_eq!(one.geometry(), m.geometry());
+        assert_eq!(one.bins(), m.bins());
+        for b in 0..m.bins().count() {
+            for c in 0..cells {
+                let k = b * cells + c;
+                let (a, be) = (one.alpha_values()[k], one.beta_values()[k]);
+                if b == bin {
+                    assert_eq!(a.to_bits(), m.alpha_values()[k].to_bits());
+                    assert_eq!(be.to_bits(), m.beta_values()[k].to_bits());
+                } else {
+                    assert_eq!((a, be), (0.7, 1.3), "bin {b} holds the prior");
+                }
+            }
+        }
+    }
+    // No bin named: the whole model.
+    assert_eq!(parse_model_bin(f, &text, &|_| None).unwrap().0, m);
+    // A model of ones and plain numbers (the fast runs of `1,`), with spaces.
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut plain = v.clone();
+    for key in ["alpha", "beta"] {
+        for (b, bin) in plain[key].as_array_mut().unwrap().iter_mut().enumerate() {
+            for (c, x) in bin.as_array_mut().unwrap().iter_mut().enumerate() {
+                *x = serde_json::json!(if (b + c) % 5 == 0 { 17.25 } else { 1.0 });
+            }
+        }
+    }
+    let spaced = serde_json::to_string_pretty(&plain).unwrap();
+    assert_eq!(
+        parse_model_bin(f, &spaced, &|_| Some(2))
+            .unwrap()
+            .0
+            .rate_field(2),
+        parse_model(f, &spaced).unwrap().0.rate_field(2)
+    );
+    // Corruptions in a bin that is not kept (bin 1 when bin 3 is), and elsewhere.
+    let replace = |key: &str, b: usize, c: usize, with: &str| {
+        let mut w = v.clone();
+        w[key][b][c] = serde_json::json!("@");
+        serde_json::to_string(&w).unwrap().replace("\"@\"", with)
+    };
+    let mut cases = vec![
+        replace("alpha", 1, 4, "-1"),
+        replace("alpha", 1, 4, "-0"),
+        replace("alpha", 1, 4, "1e400"),
+        replace("alpha", 1, 4, "01"),
+        replace("alpha", 1, 4, "1."),
+        replace("alpha", 1, 4, ".5"),
+        replace("alpha", 1, 4, "1 2"),
+        replace("alpha", 1, 4, "[1]"),
+        replace("alpha", 1, 4, "{\"a\": 1, \"a\": 2}"),
+        replace("alpha", 1, 4, "null"),
+        replace("alpha", 1, 4, "1,"),
+        replace("alpha", 3, 4, "-1"),
+        replace("beta", 1, 4, "0"),
+        replace("beta", 1, 4, "0.000"),
+        replace("beta", 1, 4, "1e-400"),
+        replace("beta", 1, 4, "-0"),
+        replace("beta", 1, 4, "2.5e3"),
+        replace("beta", 1, 0, "1,1,1,1,1,1,1,1,1"),
+        text.replace("\"alpha\": [", "\"alpha\": [], \"x\": ["),
+        text.replace("\"prior\"", "\"alpha\": [], \"prior\""),
+        text.replace("\"source\"", "\"grid\": 1, \"source\""),
+        text.replace("\"max_variance\"", "\"m\\u0061x_variance\""),
+        format!("{text} x"),
+        text.replacen('[', "[[", 1),
+    ];
+    cases.push(text[..text.len() - 20].to_string());
+    for (k, case) in cases.iter().enumerate() {
+        let full = parse_model(f, case).map_err(|e| e.to_string());
+        let one = parse_model_bin(f, case, &|_| Some(3)).map_err(|e| e.to_string());
+        match (&full, &one) {
+            (Ok(a), Ok(b)) => assert_eq!(a.0.rate_field(3), b.0.rate_field(3), "case {k}"),
+            _ => assert_eq!(full.map(|_| ()), one.map(|_| ()), "case {k}"),
+        }
+    }
+}

@@ -90,7 +90,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let help = parse_point("--at", &a.at)?;
     // The output folder is checked (and its staging folder made) before the work.
     let stage = OutputDir::begin(&a.out, &PlanFiles::NAMES)?;
-    let world = World::load(&a.map, &a.model, &a.when, &config)?;
+    let world = World::load_bin(&a.map, &a.model, &a.when, &config)?;
     let ctx = world
         .rates
         .context(&world.space, help, &config.planner)

@@ -4,12 +4,12 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use person_search_core::model::PeopleModel;
+use person_search_core::model::{PeopleModel, TimeBins};
 use person_search_core::planner::PlanRates;
 use person_search_core::planning::PlanningSpace;
 use person_search_io::config::Config;
 use person_search_io::map::{LoadedMap, load_map};
-use person_search_io::model_file::read_model;
+use person_search_io::model_file::{read_model, read_model_bin};
 
 use crate::shared::parse::parse_time_of_day;
 
@@ -40,10 +40,15 @@ impl BinChoice {
 
     /// The chosen bin, or `None` when neither flag is given.
     pub fn resolve(&self, model: &PeopleModel) -> Result<Option<usize>> {
-        let n = model.bins().count();
+        self.resolve_in(model.bins())
+    }
+
+    /// [`Self::resolve`] given only the model's time bins.
+    pub fn resolve_in(&self, bins: &TimeBins) -> Result<Option<usize>> {
+        let n = bins.count();
         match (&self.time, self.bin) {
             (Some(t), _) => {
-                let period = model.bins().period();
+                let period = bins.period();
                 let v = parse_time_of_day(t).with_context(|| format!("--time {t}"))?;
                 if !(0.0..period).contains(&v) {
                     bail!(
@@ -51,7 +56,7 @@ impl BinChoice {
                          period) or HH:MM[:SS]"
                     );
                 }
-                Ok(Some(model.bin_of(v)))
+                Ok(Some(bins.bin_of(v)))
             }
             (None, Some(k)) if k < n => Ok(Some(k)),
             (None, Some(k)) => bail!(
@@ -112,7 +117,8 @@ pub struct World {
     pub map: LoadedMap,
     /// Its planning space.
     pub space: PlanningSpace,
-    /// The model.
+    /// The model (from [`Self::load_bin`]: only the chosen bin's α and β, the other bins hold
+    /// the prior).
     pub model: PeopleModel,
     /// The chosen bin.
     pub bin: usize,
@@ -124,10 +130,31 @@ pub struct World {
 impl World {
     /// Loads everything.
     pub fn load(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
+        Self::load_with(map, model, when, config, false)
+    }
+
+    /// Loads what planning in the chosen bin needs: when `--bin` or `--time` names a bin, the
+    /// model's other bins are checked but not kept ([`read_model_bin`]); the same plans and
+    /// errors as [`Self::load`].
+    pub fn load_bin(map: &Path, model: &Path, when: &BinChoice, config: &Config) -> Result<Self> {
+        Self::load_with(map, model, when, config, true)
+    }
+
+    fn load_with(
+        map: &Path,
+        model: &Path,
+        when: &BinChoice,
+        config: &Config,
+        one_bin: bool,
+    ) -> Result<Self> {
         let loaded = load_map(map)?;
         let space = PlanningSpace::new(&loaded.grid, config.map.robot_radius)?;
         let model_path = model;
-        let (model, _) = read_model(model_path)?;
+        let (model, _) = if one_bin {
+            read_model_bin(model_path, &|bins| when.resolve_in(bins).ok().flatten())?
+        } else {
+            read_model(model_path)?
+        };
         check_covers(&space, &model, map, model_path)?;
         let bin = when.resolve_or_busiest(&model)?;
         let rates = PlanRates::of(&model, bin, config.planner.rates)
