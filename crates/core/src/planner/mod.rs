@@ -917,6 +917,11 @@ fn check_coverage(space: &PlanningSpace, rates: &RateField) -> Result<(), Planne
     }
 }
 
+thread_local! {
+    /// The A* buffers of this thread's pairwise paths.
+    static ASTAR: std::cell::RefCell<Option<AStar>> = const { std::cell::RefCell::new(None) };
+}
+
 /// The actions over a set of places: paths between every pair, waits at every place, searches
 /// along every path (in both directions, computed on demand), and their return distances.
 #[derive(Debug, Clone)]
@@ -1015,10 +1020,12 @@ impl ActionSet {
             pairs
                 .par_chunks(chunk)
                 .map(|c| {
-                    let mut astar = AStar::new(g.len());
-                    c.iter()
-                        .map(|&(i, j)| one(&mut astar, i, j))
-                        .collect::<Vec<_>>()
+                    // One A* buffer per thread, kept between plans (a query resets only the
+                    // cells it touched; a buffer of another size is replaced by `search`).
+                    ASTAR.with_borrow_mut(|slot| {
+                        let astar = slot.get_or_insert_with(|| AStar::new(g.len()));
+                        c.iter().map(|&(i, j)| one(astar, i, j)).collect::<Vec<_>>()
+                    })
                 })
                 .collect::<Vec<_>>()
                 .into_iter()

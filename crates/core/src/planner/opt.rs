@@ -284,11 +284,11 @@ impl Goal {
             if j < k {
                 area += a * kc.hc[k - 1 - j];
             }
-            for (e, &f) in kc.failure.iter().enumerate() {
-                if j + e > k {
-                    break;
-                }
-                next[j + e] += a * f;
+            // next[j + e] += a·f_e for e ≤ k − j: element by element as a loop over e would
+            // add them (the same sums, bit for bit), in a form the compiler vectorises.
+            let m = (k + 1 - j).min(kc.failure.len());
+            for (n, &f) in next[j..j + m].iter_mut().zip(&kc.failure[..m]) {
+                *n += a * f;
             }
         }
         State {

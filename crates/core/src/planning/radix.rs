@@ -20,9 +20,10 @@ pub(crate) struct MonotoneQueue {
 
 impl MonotoneQueue {
     pub(crate) fn clear(&mut self) {
-        for (_, q) in &mut self.queues {
-            q.clear();
-        }
+        // The FIFOs go too: a reused queue would otherwise keep one per δ ever seen (every
+        // search's first push has its own δ), and pops scan them all. Which FIFO an item joins
+        // and the order of the FIFOs depend on δ alone, so this changes no pop.
+        self.queues.clear();
         self.last = 0;
         self.len = 0;
     }

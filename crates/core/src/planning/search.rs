@@ -100,13 +100,29 @@ fn for_neighbours(
 /// Octile distance heuristic in integer cost units (consistent for the costs above).
 #[inline]
 fn octile(w: usize, a: usize, b: usize) -> u32 {
-    let (ai, aj) = (a % w, a / w);
-    let (bi, bj) = (b % w, b / w);
+    octile_xy((a % w, a / w), (b % w, b / w))
+}
+
+/// [`octile`] between cells given by their (column, row).
+#[inline]
+fn octile_xy((ai, aj): (usize, usize), (bi, bj): (usize, usize)) -> u32 {
     let dx = ai.abs_diff(bi) as u32;
     let dy = aj.abs_diff(bj) as u32;
     let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
     (hi - lo) * STRAIGHT + lo * DIAGONAL
 }
+
+/// The column and row steps of [`moves`], in the same order.
+const MOVE_STEPS: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+];
 
 /// Reusable buffers for repeated A* queries on one planning space; a query only resets the
 /// cells it touched.
@@ -161,6 +177,7 @@ impl AStar {
         let w = space.geometry().width();
         let table = moves(w);
         let passable = space.passable();
+        let goal_xy = (goal % w, goal / w);
         self.g[start] = 0;
         self.touched.push(start);
         self.heap.push(octile(w, start, goal), start as u32);
@@ -174,26 +191,34 @@ impl AStar {
                 break;
             }
             let gk = self.g[k];
-            let (g, parent, touched, heap) = (
-                &mut self.g,
-                &mut self.parent,
-                &mut self.touched,
-                &mut self.heap,
-            );
+            // One division per expanded cell: the neighbours' heuristics from its column and
+            // row (the same values as `octile`, without a division per neighbour).
+            let (ki, kj) = (k % w, k / w);
+            let ks = k as isize;
             // No check of `closed[n]`: the octile heuristic is consistent for these integer
             // costs, so a closed neighbour already has its optimal g ≤ gk + c and is never
-            // updated (the same search, one load fewer per neighbour).
-            for_neighbours(passable, &table, k, |n, c| {
-                let ng = gk + c;
-                if ng < g[n] {
-                    if g[n] == UNREACHED {
-                        touched.push(n);
-                    }
-                    g[n] = ng;
-                    parent[n] = k as u32;
-                    heap.push(ng + octile(w, n, goal), n as u32);
+            // updated (the same search, one load fewer per neighbour). The moves in the order
+            // of `for_neighbours`.
+            for (&(off, c, o1, o2), &(di, dj)) in table.iter().zip(&MOVE_STEPS) {
+                let n = (ks + off) as usize;
+                if !passable[n] {
+                    continue;
                 }
-            });
+                if c == DIAGONAL && !(passable[(ks + o1) as usize] && passable[(ks + o2) as usize])
+                {
+                    continue;
+                }
+                let ng = gk + c;
+                if ng < self.g[n] {
+                    if self.g[n] == UNREACHED {
+                        self.touched.push(n);
+                    }
+                    self.g[n] = ng;
+                    self.parent[n] = k as u32;
+                    let nxy = (ki.wrapping_add_signed(di), kj.wrapping_add_signed(dj));
+                    self.heap.push(ng + octile_xy(nxy, goal_xy), n as u32);
+                }
+            }
         }
         let cost = self.g[goal];
         if cost == UNREACHED {
