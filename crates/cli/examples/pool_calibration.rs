@@ -34,8 +34,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use person_search_core::execution::calibration::reliability_bins;
 use person_search_core::stats::{Z_95, brier_score, wilson_interval};
+use person_search_sim::execution::calibration::reliability_bins;
 use serde::Serialize;
 
 /// The pooled |gap| criterion per strategy.

@@ -6,9 +6,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use person_search_core::world::{PathCache, TruthSampler};
 use person_search_io::map::load_map;
 use person_search_io::world::parse_truth;
+use person_search_sim::world::{PathCache, TruthSampler};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();

@@ -11,7 +11,6 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::Command;
 
-use person_search_core::execution::scripted::Script;
 use person_search_core::grid::Point;
 use person_search_core::model::RateField;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
@@ -19,6 +18,7 @@ use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::{Executor, ScriptedLeaf, Status, Trace};
 use person_search_io::bt_xml::{XmlNode, from_plan, read_tree, write_tree};
 use person_search_sbt::Tree;
+use person_search_sim::execution::scripted::Script;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

@@ -20,9 +20,9 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 
-use person_search_core::execution::scripted::Script;
 use person_search_core::runtime::{Executor, Status};
 use person_search_io::bt_xml::{NODE_MODELS, XmlNode, parse_path, parse_pose_stamped, read_tree};
+use person_search_sim::execution::scripted::Script;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

@@ -7,14 +7,14 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use person_search_core::execution::leaves::{LeafKind, SearchLeaf, executable_tree};
-use person_search_core::execution::scripted::{Script, ScriptedRobot, traced};
 use person_search_core::grid::Point;
 use person_search_core::planner::{HelpContext, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::Executor;
 use person_search_io::bt_xml::{from_plan, write_tree};
 use person_search_sbt::Tree;
+use person_search_sim::execution::leaves::{LeafKind, SearchLeaf, executable_tree};
+use person_search_sim::execution::scripted::{Script, ScriptedRobot, traced};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

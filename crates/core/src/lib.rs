@@ -6,10 +6,9 @@
 //! - [`model`]: the people occurrence model (Gamma–Poisson rates per cell and time bin) and
 //!   learning it from robot logs or fixed sensors;
 //! - [`planning`]: the inflated planning space, A* paths and Dijkstra distance fields.
-//! - [`execution`]: executing trees on a robot (the robot interface, the leaves, a simulator)
-//!   and simulated field trials.
-//! - [`world`]: the built-in demo world (a university ground floor), its truth people process
-//!   and a patrolling robot that logs poses and people tracks.
+//!
+//! The demo world, the simulator, the field trials and the model-based evaluation are in the
+//! `person-search-sim` crate, which depends on this one (never the other way round).
 //!
 //! ```
 //! use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
@@ -26,8 +25,6 @@
 //! ```
 
 pub mod actions;
-pub mod evaluate;
-pub mod execution;
 pub mod grid;
 pub mod model;
 pub mod planner;
@@ -36,4 +33,3 @@ pub mod runtime;
 pub mod sight;
 pub mod stats;
 pub mod tsp;
-pub mod world;

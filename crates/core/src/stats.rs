@@ -1,5 +1,6 @@
 //! Small descriptive statistics used by the evaluation and trial reports: summaries and
-//! quantiles, Spearman correlation, binomial (Wilson score) intervals and the Brier score.
+//! quantiles, Spearman correlation, binomial (Wilson score) intervals, the Brier score and
+//! reliability-diagram bins.
 
 use serde::Serialize;
 
@@ -187,6 +188,64 @@ pub fn brier_score(forecasts: &[f64], outcomes: &[bool]) -> Option<f64> {
         .map(|(&p, &o)| (p - f64::from(u8::from(o))).powi(2))
         .sum();
     Some(sum / forecasts.len() as f64)
+}
+
+/// One bin of the reliability diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReliabilityBin {
+    /// Bin index (0-based).
+    pub index: usize,
+    /// Lower end of the bin (included).
+    pub lo: f64,
+    /// Upper end of the bin (excluded, except for the last bin, which includes 1).
+    pub hi: f64,
+    /// Number of runs in the bin.
+    pub runs: usize,
+    /// Mean forecast of the bin's runs.
+    pub mean_forecast: f64,
+    /// Runs whose outcome happened.
+    pub realised: usize,
+    /// `realised / runs`.
+    pub share: f64,
+    /// 95 % Wilson score interval of the share.
+    pub ci95: Interval,
+}
+
+/// The reliability diagram of probability `forecasts` against `outcomes`: `bins` equal bins
+/// on [0, 1] (a forecast f falls in bin ⌊f · bins⌋, 1 in the last), each with its number of
+/// forecasts, their mean, the realised share and its 95 % Wilson interval; empty bins are left
+/// out. Forecasts outside [0, 1] are clamped; NaN forecasts are skipped.
+///
+/// # Panics
+/// If `forecasts` and `outcomes` differ in length.
+pub fn reliability_bins(forecasts: &[f64], outcomes: &[bool], bins: usize) -> Vec<ReliabilityBin> {
+    assert_eq!(forecasts.len(), outcomes.len(), "one outcome per forecast");
+    let bins = bins.max(1);
+    let mut sums = vec![(0usize, 0.0f64, 0usize); bins];
+    for (&f, &o) in forecasts.iter().zip(outcomes) {
+        if f.is_nan() {
+            continue;
+        }
+        let f = f.clamp(0.0, 1.0);
+        let k = ((f * bins as f64).floor() as usize).min(bins - 1);
+        sums[k].0 += 1;
+        sums[k].1 += f;
+        sums[k].2 += usize::from(o);
+    }
+    sums.iter()
+        .enumerate()
+        .filter(|(_, s)| s.0 > 0)
+        .map(|(k, &(n, sum, realised))| ReliabilityBin {
+            index: k,
+            lo: k as f64 / bins as f64,
+            hi: (k + 1) as f64 / bins as f64,
+            runs: n,
+            mean_forecast: sum / n as f64,
+            realised,
+            share: realised as f64 / n as f64,
+            ci95: wilson_interval(realised, n, Z_95).expect("a non-empty bin"),
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -61,9 +61,9 @@
 
 use std::path::Path;
 
-use person_search_core::execution::sim::SimParams;
 use person_search_core::model::{FoundParams, LearnParams, ModelParams};
 use person_search_core::planner::PlannerParams;
+use person_search_sim::execution::sim::SimParams;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

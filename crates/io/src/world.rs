@@ -16,7 +16,7 @@
 use std::io;
 use std::path::{Path, PathBuf};
 
-use person_search_core::world::{Demo, NamedPlace, TRUTH_SCHEMA, Truth};
+use person_search_sim::world::{Demo, NamedPlace, TRUTH_SCHEMA, Truth};
 use serde::Serialize;
 use serde_json::ser::Formatter;
 use thiserror::Error;

@@ -10,7 +10,7 @@
 //! x and its realised frequency on y, with the bin's interval as whiskers, the number of runs
 //! next to each point, and the diagonal of perfect calibration.
 
-use person_search_core::execution::calibration::ReliabilityBin;
+use person_search_core::stats::ReliabilityBin;
 use person_search_core::stats::Summary;
 
 use crate::svg::{Svg, escape, num};

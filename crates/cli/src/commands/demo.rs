@@ -21,11 +21,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use person_search_core::evaluate::{EvalParams, PoseResult, evaluate, summarize};
 use person_search_core::model::{ModelParams, PeopleModel};
 use person_search_core::planner::{Plan, PlanRates, Strategy};
 use person_search_core::planning::PlanningSpace;
-use person_search_core::world::{DemoParams, RateParams, generate_demo};
 use person_search_io::atomic::{OutputDir, create_dir, write_atomic};
 use person_search_io::config::Config;
 use person_search_io::map::load_map;
@@ -36,6 +34,8 @@ use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
 use person_search_report::html::{Page, figure, para, pre, table};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
+use person_search_sim::evaluate::{EvalParams, PoseResult, evaluate, summarize};
+use person_search_sim::world::{DemoParams, RateParams, generate_demo};
 use serde::Serialize;
 
 use crate::output::json_text;
@@ -826,7 +826,7 @@ struct TrialRow {
 }
 
 /// The evaluation summary as HTML tables.
-fn evaluation_tables(summary: &person_search_core::evaluate::EvalSummary) -> String {
+fn evaluation_tables(summary: &person_search_sim::evaluate::EvalSummary) -> String {
     let header: Vec<String> = std::iter::once("strategy".to_string())
         .chain(summary.times.iter().map(|t| format!("{t:.0} s")))
         .chain(std::iter::once("μ_T⁻¹ (s)".to_string()))

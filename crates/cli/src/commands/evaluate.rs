@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use person_search_core::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
 use person_search_io::atomic::{OutputDir, write_atomic};
+use person_search_sim::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
 
 use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
 use crate::shared::evaluation_files::render;
@@ -60,11 +60,11 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     apply_rates_flag(&mut config, a.rates.as_deref())?;
     apply_objective_flags(&mut config, &a.objective)?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
-    if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
+    if a.starts == 0 || a.starts > person_search_sim::evaluate::MAX_STARTS {
         bail!(
             "--starts {}: expected 1 to {} start poses",
             a.starts,
-            person_search_core::evaluate::MAX_STARTS
+            person_search_sim::evaluate::MAX_STARTS
         );
     }
     check_threads(a.threads)?;

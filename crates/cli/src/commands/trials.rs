@@ -11,14 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressStyle};
-use person_search_core::execution::calibration::{Calibration, RELIABILITY_BINS, calibrate};
-use person_search_core::execution::people::{DEFAULT_DWELL, ModelPeople, People, Replay};
-use person_search_core::execution::sim::{Sight, SimParams, SimWorld};
-use person_search_core::execution::trials::{
-    HelpPlace, StartTimes, TableRow, TrialInputs, TrialParams, Trials, run_trials, summarize,
-};
 use person_search_core::planner::Strategy;
-use person_search_core::world::{TRUTH_SCHEMA, TruthSampler};
 use person_search_io::atomic::{OutputDir, write_atomic};
 use person_search_io::input::{InputKind, read_text_limited};
 use person_search_io::logs::read_tracks;
@@ -30,6 +23,13 @@ use person_search_io::trials_file::{
 use person_search_io::world::{parse_truth, read_places};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
+use person_search_sim::execution::calibration::{Calibration, RELIABILITY_BINS, calibrate};
+use person_search_sim::execution::people::{DEFAULT_DWELL, ModelPeople, People, Replay};
+use person_search_sim::execution::sim::{Sight, SimParams, SimWorld};
+use person_search_sim::execution::trials::{
+    HelpPlace, StartTimes, TableRow, TrialInputs, TrialParams, Trials, run_trials, summarize,
+};
+use person_search_sim::world::{TRUTH_SCHEMA, TruthSampler};
 
 use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};
 use crate::shared::parse::{parse_point, parse_strategies, parse_time_of_day};
@@ -340,7 +340,7 @@ pub struct TrialsDone {
     /// The runs.
     pub trials: Trials,
     /// The table rows (one per place and strategy).
-    pub rows: Vec<person_search_core::execution::trials::TableRow>,
+    pub rows: Vec<person_search_sim::execution::trials::TableRow>,
     /// The predictions against the outcomes.
     pub calibration: Calibration,
     /// Wall-clock seconds.

@@ -1,20 +1,20 @@
 //! The output files of an evaluation (`evaluate`, and the evaluation of `demo`).
 
 use anyhow::Result;
-use person_search_core::evaluate::{EvalParams, EvalSummary};
 use person_search_core::planner::Strategy;
 use person_search_io::eval_file::{
     SUMMARY_SCHEMA, SummaryJson, paper_medians, results_csv, summary_md,
 };
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot};
+use person_search_sim::evaluate::{EvalParams, EvalSummary};
 
 use crate::output::json_text;
 
 /// Box plots of p_s,T at the report times per strategy (`exact` picks the schedule values).
 pub fn success_figure(
     summary_times: &[f64],
-    results: &[person_search_core::evaluate::PoseResult],
+    results: &[person_search_sim::evaluate::PoseResult],
     strategies: &[Strategy],
     exact: bool,
     title: &str,
@@ -56,7 +56,7 @@ pub fn success_figure(
 }
 
 fn mtts_figure(
-    results: &[person_search_core::evaluate::PoseResult],
+    results: &[person_search_sim::evaluate::PoseResult],
     strategies: &[Strategy],
     title: &str,
 ) -> String {
@@ -94,7 +94,7 @@ fn mtts_figure(
 
 /// The evaluation's files as (name, contents).
 pub fn render(
-    results: &[person_search_core::evaluate::PoseResult],
+    results: &[person_search_sim::evaluate::PoseResult],
     summary: &EvalSummary,
     eval: &EvalParams,
     config: &person_search_io::config::Config,

@@ -18,7 +18,7 @@
 //! model's hour bin is ⌊(t mod 86400) / 3600⌋. Every day is a working day.
 //!
 //! ```
-//! use person_search_core::world::{TruthSampler, World};
+//! use person_search_sim::world::{TruthSampler, World};
 //! use rand::SeedableRng;
 //!
 //! let world = World::generate(1);
@@ -51,8 +51,8 @@ mod truth_rates;
 
 use thiserror::Error;
 
-use crate::grid::{OccupancyGrid, Point};
-use crate::planning::PlanError;
+use person_search_core::grid::{OccupancyGrid, Point};
+use person_search_core::planning::PlanError;
 
 pub use building::{
     Building, HEIGHT_M, NamedPlace, RESOLUTION, Rect, Room, RoomKind, WIDTH_M, Waypoint,

@@ -3,18 +3,6 @@
 //! against the `schedule` engine, and deterministic parallel trials.
 
 use person_search_core::actions::{ActionParams, ReturnAction};
-use person_search_core::execution::leaves::{
-    LeafKind, LeafOutcome, ReturnTo, SearchLeaf, SearchPath, WaitForPerson, executable_tree,
-};
-use person_search_core::execution::mix_seed;
-use person_search_core::execution::people::{Crowd, ModelPeople, People, Replay};
-use person_search_core::execution::robot::{NavState, Robot, RobotPose};
-use person_search_core::execution::scripted::{Script, ScriptedRobot, traced};
-use person_search_core::execution::sim::{Sight, SimParams, SimWorld, Simulator};
-use person_search_core::execution::trials::{
-    HelpPlace, RunEnd, StartTimes, TrialInputs, TrialParams, run_plan, run_trials,
-    run_trials_bounded, summarize,
-};
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::{ModelParams, PeopleModel, RateField, TrackPoint};
 use person_search_core::planner::analysis::routed_flat;
@@ -22,8 +10,20 @@ use person_search_core::planner::candidates::ChildSpec;
 use person_search_core::planner::{HelpContext, Plan, PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_core::runtime::{Executor, ScriptedLeaf, Status, Trace};
-use person_search_core::world::PathCache;
 use person_search_sbt::{Engine, TimeGrid, Tree, analyze};
+use person_search_sim::execution::leaves::{
+    LeafKind, LeafOutcome, ReturnTo, SearchLeaf, SearchPath, WaitForPerson, executable_tree,
+};
+use person_search_sim::execution::mix_seed;
+use person_search_sim::execution::people::{Crowd, ModelPeople, People, Replay};
+use person_search_sim::execution::robot::{NavState, Robot, RobotPose};
+use person_search_sim::execution::scripted::{Script, ScriptedRobot, traced};
+use person_search_sim::execution::sim::{Sight, SimParams, SimWorld, Simulator};
+use person_search_sim::execution::trials::{
+    HelpPlace, RunEnd, StartTimes, TrialInputs, TrialParams, run_plan, run_trials,
+    run_trials_bounded, summarize,
+};
+use person_search_sim::world::PathCache;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -176,7 +176,7 @@ fn leaves_order_events_inside_a_tick_by_their_time() {
         fn pose(&self) -> RobotPose {
             RobotPose::default()
         }
-        fn navigate(&mut self, _: &person_search_core::execution::robot::NavGoal<'_>) {
+        fn navigate(&mut self, _: &person_search_sim::execution::robot::NavGoal<'_>) {
             self.nav = NavState::Driving;
         }
         fn navigation(&self) -> NavState {
@@ -186,8 +186,8 @@ fn leaves_order_events_inside_a_tick_by_their_time() {
             self.nav = NavState::Idle;
         }
         fn wait_at(&mut self, _: RobotPose) {}
-        fn person_found(&self) -> Option<person_search_core::execution::robot::Found> {
-            (self.now >= self.found).then_some(person_search_core::execution::robot::Found {
+        fn person_found(&self) -> Option<person_search_sim::execution::robot::Found> {
+            (self.now >= self.found).then_some(person_search_sim::execution::robot::Found {
                 person: 3,
                 time: self.found,
                 position: Point::default(),
@@ -384,7 +384,7 @@ fn navigation_fails_at_the_hazard_one_over_l_fail_per_metre() {
         assert_eq!(status, Status::Failure);
         if leaf.record().outcome
             == Some(LeafOutcome::NavigationFailed(
-                person_search_core::execution::robot::NavFailure::Aborted,
+                person_search_sim::execution::robot::NavFailure::Aborted,
             ))
         {
             failed += 1;
@@ -897,7 +897,7 @@ fn trials_keep_a_bounded_number_of_help_contexts() {
         pool.install(|| run_trials_bounded(&inputs, &params, &|_, _| {}, bound).unwrap())
     };
     // Every float printed exactly (shortest round trip), so equal text is equal bits.
-    let text = |t: &person_search_core::execution::trials::Trials| {
+    let text = |t: &person_search_sim::execution::trials::Trials| {
         format!(
             "{:?} {:?} {:?} {:?}",
             t.places, t.records, t.warnings, t.checkpoints

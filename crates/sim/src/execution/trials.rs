@@ -49,13 +49,15 @@ use super::mix_seed;
 use super::people::{Crowd, People};
 use super::robot::{Robot, RobotPose};
 use super::sim::{SimParams, SimWorld, Simulator};
-use crate::grid::Point;
-use crate::model::PeopleModel;
-use crate::planner::{HelpContext, Plan, PlanRates, PlannerError, PlannerParams, Strategy};
-use crate::planning::DistanceField;
-use crate::runtime::{Executor, Status};
-use crate::stats::Summary;
 use crate::world::PathCache;
+use person_search_core::grid::Point;
+use person_search_core::model::PeopleModel;
+use person_search_core::planner::{
+    HelpContext, Plan, PlanRates, PlannerError, PlannerParams, Strategy,
+};
+use person_search_core::planning::DistanceField;
+use person_search_core::runtime::{Executor, Status};
+use person_search_core::stats::Summary;
 
 const STREAM_START: u64 = 0x0053_5441_5254;
 const STREAM_PLAN: u64 = 0x504c_414e;
@@ -492,7 +494,7 @@ fn check(params: &TrialParams, inputs: &TrialInputs<'_>) -> Result<Vec<usize>, T
 
 /// The part of bin `k` inside the window, `(from, until)` in seconds of the period.
 fn window_of(
-    tb: &crate::model::TimeBins,
+    tb: &person_search_core::model::TimeBins,
     k: usize,
     window: Option<(f64, f64)>,
 ) -> Option<(f64, f64)> {

@@ -4,9 +4,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::sync::LazyLock;
 
 use super::*;
-use crate::grid::{Occupancy, Point};
-use crate::model::{LearnParams, ModelParams};
-use crate::planning::PlanningSpace;
+use person_search_core::grid::{Occupancy, Point};
+use person_search_core::model::{LearnParams, ModelParams};
+use person_search_core::planning::PlanningSpace;
 
 /// The default demo (2 days, seed 1), generated once for the tests that need the logs.
 static DEMO: LazyLock<Demo> = LazyLock::new(|| {
@@ -360,9 +360,9 @@ fn busy_places_are_busy_in_the_logs() {
     assert!(cafe > 2 * near("cafe", 8..11));
 }
 
-/// Spearman's rank correlation (the library's, see `crate::stats`).
+/// Spearman's rank correlation (the library's, see `person_search_core::stats`).
 fn spearman(a: &[f64], b: &[f64]) -> f64 {
-    crate::stats::spearman(a, b).expect("two non-constant samples")
+    person_search_core::stats::spearman(a, b).expect("two non-constant samples")
 }
 
 #[test]

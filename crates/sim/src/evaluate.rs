@@ -14,10 +14,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::grid::Point;
-use crate::planner::{PlanRates, PlannerError, PlannerParams, Strategy};
-use crate::planning::{NO_COMPONENT, PlanningSpace};
-use crate::stats::Summary;
+use person_search_core::grid::Point;
+use person_search_core::planner::{PlanRates, PlannerError, PlannerParams, Strategy};
+use person_search_core::planning::{NO_COMPONENT, PlanningSpace};
+use person_search_core::stats::Summary;
 
 /// The most start poses an evaluation takes.
 pub const MAX_STARTS: usize = 1_000_000;
@@ -95,7 +95,7 @@ pub struct StrategyResult {
     /// Exact p_s,T(t_max).
     pub exact_p_success_t_max: f64,
     /// Exact expected time until back with a helper, a failure by t_max counted as 2·t_max
-    /// (`psbt-opt`'s `time` objective, [`crate::planner::opt`]).
+    /// (`psbt-opt`'s `time` objective, [`person_search_core::planner::opt`]).
     pub exact_expected_time: f64,
     /// Number of Fallback children of the tree.
     pub steps: usize,
@@ -269,7 +269,7 @@ fn evaluate_pose(
                 .tree
                 .steps
                 .iter()
-                .filter(|st| matches!(st, crate::planner::Step::Wait { .. }))
+                .filter(|st| matches!(st, person_search_core::planner::Step::Wait { .. }))
                 .count(),
             plan_ms: plan.timings.total,
         });

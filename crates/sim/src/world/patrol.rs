@@ -42,9 +42,11 @@ use super::rng::{
     uniform, unit,
 };
 use super::truth::{AreaKind, Dwell};
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, visit_segment_cells};
-use crate::model::{Pose, TrackPoint};
-use crate::planning::{AStar, PlanningSpace};
+use person_search_core::grid::{
+    GridGeometry, Occupancy, OccupancyGrid, Point, visit_segment_cells,
+};
+use person_search_core::model::{Pose, TrackPoint};
+use person_search_core::planning::{AStar, PlanningSpace};
 
 /// How the robot patrols.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,7 +22,7 @@ use super::truth::{
     Area, AreaKind, Dwell, Endpoint, EndpointKind, Flow, ProfilePoint, Stay, TRUTH_SCHEMA,
     TimeConvention, Truth, Walking, Weighted,
 };
-use crate::grid::Point;
+use person_search_core::grid::Point;
 
 /// Seconds of day at `h:m`.
 fn hm(h: u32, m: u32) -> f64 {

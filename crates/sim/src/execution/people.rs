@@ -22,9 +22,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::mix_seed;
-use crate::grid::{GridGeometry, Point};
-use crate::model::{PeopleModel, RateField, TimeBins, TrackPoint};
 use crate::world::{PathCache, Person, TruthSampler};
+use person_search_core::grid::{GridGeometry, Point};
+use person_search_core::model::{PeopleModel, RateField, TimeBins, TrackPoint};
 
 /// Default dwell time of a model person, seconds: a model event is a track segment, which
 /// lasts at most 20 s (docs/design.md §5), so a person standing for 20 s per event reproduces the
@@ -549,7 +549,7 @@ impl<'a> Crowd<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::ModelParams;
+    use person_search_core::model::ModelParams;
 
     #[test]
     fn model_draws_cross_bins_whose_length_is_not_whole_seconds() {

@@ -1,13 +1,13 @@
 //! Calibration of the trials: binomial intervals, the summary on hand-made records with numbers
 //! worked out by hand, and the reliability bins.
 
-use person_search_core::execution::calibration::{RELIABILITY_BINS, calibrate, reliability_bins};
-use person_search_core::execution::trials::{
-    HelpPlace, Prediction, RunEnd, RunOutcome, RunRecord, TrialParams, Trials,
-};
 use person_search_core::grid::Point;
 use person_search_core::planner::Strategy;
 use person_search_core::stats::{Z_95, Z_99, wilson_interval};
+use person_search_sim::execution::calibration::{RELIABILITY_BINS, calibrate, reliability_bins};
+use person_search_sim::execution::trials::{
+    HelpPlace, Prediction, RunEnd, RunOutcome, RunRecord, TrialParams, Trials,
+};
 
 fn close(a: f64, b: f64, what: &str) {
     assert!((a - b).abs() < 1e-12, "{what}: {a} != {b}");

@@ -17,7 +17,7 @@
 //! All methods are non-blocking: the leaves call them from the executor's tick, and the robot
 //! does its work between ticks.
 
-use crate::grid::Point;
+use person_search_core::grid::Point;
 
 /// A robot pose in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

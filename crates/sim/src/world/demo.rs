@@ -5,11 +5,11 @@ use super::people::{PathCache, TruthSampler};
 use super::rates::RateParams;
 use super::truth::Truth;
 use super::{World, WorldError};
-use crate::model::{
+use person_search_core::model::{
     FoundParams, FoundStats, LearnError, LearnParams, LearnStats, ModelError, ModelParams,
     PeopleModel, Pose, TrackPoint, free_cells, learn_found_from_robot, learn_from_robot,
 };
-use crate::sight::{Sight, Sightlines};
+use person_search_core::sight::{Sight, Sightlines};
 
 /// Largest number of patrol days (a year).
 pub const MAX_DAYS: usize = 366;

@@ -49,11 +49,11 @@ use serde::{Deserialize, Serialize};
 
 use super::people::Crowd;
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
-use crate::actions::polyline_length;
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
-use crate::planning::{AStar, DistanceField, PlanningSpace};
-pub use crate::sight::Sight;
-use crate::sight::Sightlines;
+use person_search_core::actions::polyline_length;
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::planning::{AStar, DistanceField, PlanningSpace};
+pub use person_search_core::sight::Sight;
+use person_search_core::sight::Sightlines;
 
 /// Parameters of the simulated robot and its perception (plain data, paper defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,11 +1,11 @@
 //! The demo world: building it, resolving its truth on the map, one patrol day, one trial's
 //! sample of people, and a day of the truth-rate estimate (fixed seed 1, results checked).
 //!
-//! `cargo bench -p person-search-core --bench world`.
+//! `cargo bench -p person-search-sim --bench world`.
 
 use std::sync::LazyLock;
 
-use person_search_core::world::{
+use person_search_sim::world::{
     PathCache, Patrol, PatrolParams, PerceptionParams, RateParams, TruthSampler, World,
 };
 

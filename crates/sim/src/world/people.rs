@@ -15,8 +15,10 @@ use rand::Rng;
 use super::WorldError;
 use super::rng::{day_label, exp1, normal, pick_cumulative, sub_rng, unit};
 use super::truth::{Dwell, Truth};
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point, squared_distance_transform};
-use crate::planning::{DistanceField, PlanningSpace};
+use person_search_core::grid::{
+    GridGeometry, Occupancy, OccupancyGrid, Point, squared_distance_transform,
+};
+use person_search_core::planning::{DistanceField, PlanningSpace};
 
 /// Spacing of the points of a walking path, metres.
 const PATH_STEP: f64 = 0.2;
@@ -933,7 +935,7 @@ mod tests {
         TimeConvention, Walking, Weighted,
     };
     use super::*;
-    use crate::grid::GridGeometry;
+    use person_search_core::grid::GridGeometry;
 
     /// A 12 m × 6 m room with a wall across the middle and a door in it.
     fn room() -> OccupancyGrid {

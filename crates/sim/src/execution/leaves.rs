@@ -20,9 +20,9 @@
 use person_search_sbt::Tree;
 
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
-use crate::grid::Point;
-use crate::planner::{Plan, Step};
-use crate::runtime::{Status, TickLeaf};
+use person_search_core::grid::Point;
+use person_search_core::planner::{Plan, Step};
+use person_search_core::runtime::{Status, TickLeaf};
 
 /// Slack of the time comparisons, seconds (absorbs rounding of clocks that add up Δt).
 const TIME_EPS: f64 = 1e-9;

@@ -3,20 +3,20 @@
 //! analyses of every plan, and the simulated execution among the truth's people), on rayon's
 //! global pool (all cores), with the model learned from two patrol days as `learn` would.
 //!
-//! `cargo bench -p person-search-core --bench trials`.
+//! `cargo bench -p person-search-sim --bench trials`.
 
 use std::sync::LazyLock;
 
-use person_search_core::execution::people::People;
-use person_search_core::execution::sim::{Sight, SimWorld};
-use person_search_core::execution::trials::{
-    HelpPlace, TrialInputs, TrialParams, run_trials, summarize,
-};
 use person_search_core::grid::OccupancyGrid;
 use person_search_core::model::{LearnParams, ModelParams, PeopleModel};
 use person_search_core::planner::{PlannerParams, Strategy};
 use person_search_core::planning::PlanningSpace;
-use person_search_core::world::{DemoParams, TruthSampler, generate_demo};
+use person_search_sim::execution::people::People;
+use person_search_sim::execution::sim::{Sight, SimWorld};
+use person_search_sim::execution::trials::{
+    HelpPlace, TrialInputs, TrialParams, run_trials, summarize,
+};
+use person_search_sim::world::{DemoParams, TruthSampler, generate_demo};
 
 struct Bench {
     grid: OccupancyGrid,

@@ -24,7 +24,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::rng::{STREAM_LAYOUT, sub_rng, uniform};
-use crate::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
+use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 
 /// Width of the building, metres.
 pub const WIDTH_M: f64 = 50.0;

@@ -11,8 +11,8 @@
 use super::people::{PathCache, Person, TruthSampler};
 use super::rng::{STREAM_RATES, sub_seed};
 use super::truth_rates::TruthRates;
-use crate::grid::Point;
-use crate::model::TimeBins;
+use person_search_core::grid::Point;
+use person_search_core::model::TimeBins;
 
 /// How the expected rates are estimated.
 #[derive(Debug, Clone, PartialEq)]

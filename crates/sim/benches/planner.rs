@@ -5,7 +5,7 @@
 //! candidates for every instance (n = 14 takes a while: 9.6 M trees on one thread), and every
 //! iteration checks the tree again.
 //!
-//! `cargo bench -p person-search-core --bench planner`.
+//! `cargo bench -p person-search-sim --bench planner`.
 
 use std::sync::LazyLock;
 
@@ -13,7 +13,7 @@ use person_search_core::model::{LearnParams, ModelParams, RateField};
 use person_search_core::planner::candidates::{self, Search};
 use person_search_core::planner::{Engine, HelpContext, PlannerParams, SearchTree, Strategy};
 use person_search_core::planning::PlanningSpace;
-use person_search_core::world::{DemoParams, generate_demo};
+use person_search_sim::world::{DemoParams, generate_demo};
 
 struct Bench {
     space: PlanningSpace,

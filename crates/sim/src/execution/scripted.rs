@@ -2,7 +2,7 @@
 //! "RUNNING for n ticks, then SUCCESS or FAILURE", and the robot produces exactly the events
 //! that make the real leaves ([`super::leaves`]) return that script (a person found, an
 //! arrival, a timeout, a navigation failure). With [`Traced`] leaves the executor records the
-//! same trace as [`crate::runtime::ScriptedLeaf`]s with the same scripts, which is what the
+//! same trace as [`person_search_core::runtime::ScriptedLeaf`]s with the same scripts, which is what the
 //! BehaviorTree.CPP conformance test runs in BehaviorTree.CPP itself.
 //!
 //! The robot's clock advances one second per tick ([`ScriptedRobot::advance`]). For a leaf with
@@ -19,7 +19,7 @@ use rand::{Rng, RngExt};
 
 use super::leaves::{LeafKind, SearchLeaf};
 use super::robot::{Found, NavFailure, NavGoal, NavState, Robot, RobotPose};
-use crate::runtime::{Status, TickLeaf, Trace};
+use person_search_core::runtime::{Status, TickLeaf, Trace};
 
 /// A leaf's script: RUNNING `running` times, then `outcome`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,7 +43,7 @@ impl Script {
         Self { running, outcome }
     }
 
-    /// The script as the list of statuses a [`crate::runtime::ScriptedLeaf`] replays.
+    /// The script as the list of statuses a [`person_search_core::runtime::ScriptedLeaf`] replays.
     pub fn statuses(&self) -> Vec<Status> {
         let mut v = vec![Status::Running; self.running as usize];
         v.push(self.outcome);
@@ -56,7 +56,7 @@ impl Script {
 pub struct ScriptedRobot {
     /// The clock, seconds (one per tick).
     pub now: f64,
-    /// The trace of leaf ticks and halts, as [`crate::runtime::ScriptedLeaf`] writes it.
+    /// The trace of leaf ticks and halts, as [`person_search_core::runtime::ScriptedLeaf`] writes it.
     pub trace: Trace,
     scripts: BTreeMap<String, (LeafKind, Script)>,
     current: Option<String>,

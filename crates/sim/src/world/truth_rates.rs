@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::grid::Point;
+use person_search_core::grid::Point;
 
 /// Expected event rates and occupancy per cell and time bin (`truth.json`'s `expected`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,10 +1,10 @@
 //! Model-based evaluation: invariants on every pose, summaries, determinism across threads.
 
-use person_search_core::evaluate::{EvalParams, evaluate, summarize};
 use person_search_core::planner::{HelpContext, PlanRates, PlannerParams, Step, Strategy};
 use person_search_core::planning::PlanningSpace;
+use person_search_sim::evaluate::{EvalParams, evaluate, summarize};
 
-use crate::planner::{office, rates};
+use crate::office::{office, rates};
 
 fn setup() -> (PlanningSpace, person_search_core::model::RateField) {
     (PlanningSpace::new(&office(0.1), 0.3).unwrap(), rates(21))
@@ -62,7 +62,7 @@ fn psbt_dominates_wait_where_the_theory_says() {
         let plan = ctx
             .plan(
                 Strategy::Psbt,
-                person_search_core::evaluate::pose_seed(5, r.index),
+                person_search_sim::evaluate::pose_seed(5, r.index),
             )
             .unwrap();
         assert_eq!(plan.tree.steps.len(), r.strategies[ps].steps);

@@ -24,8 +24,8 @@
 //!   intervals, Brier scores, reliability bins).
 //!
 //! ```
-//! use person_search_core::execution::leaves::{SearchLeaf, WaitForPerson};
-//! use person_search_core::execution::robot::{Found, NavGoal, NavState, Robot, RobotPose};
+//! use person_search_sim::execution::leaves::{SearchLeaf, WaitForPerson};
+//! use person_search_sim::execution::robot::{Found, NavGoal, NavState, Robot, RobotPose};
 //! use person_search_core::runtime::{Executor, Status};
 //! use person_search_sbt::Tree;
 //!

@@ -1,0 +1,14 @@
+//! # person-search-sim
+//!
+//! The simulation around the planner of [`person_search_core`]: the worlds the planner is tested
+//! in and the experiments that measure it. A robot that only plans needs none of it.
+//!
+//! - [`world`]: the built-in demo world (a university ground floor), its truth people process
+//!   and a patrolling robot that logs poses and people tracks.
+//! - [`execution`]: executing trees on a robot (the robot interface, the leaves, a simulator),
+//!   simulated field trials and the calibration of their predictions.
+//! - [`evaluate`]: the model-based evaluation of the strategies from many start poses.
+
+pub mod evaluate;
+pub mod execution;
+pub mod world;

@@ -1,0 +1,6 @@
+//! Integration tests of the simulation (one test binary).
+
+mod calibration;
+mod evaluate;
+mod execution;
+mod office;
