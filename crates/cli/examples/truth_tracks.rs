@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use person_search_io::map::load_map;
-use person_search_io::world::parse_truth;
+use person_search_sim::files::world::parse_truth;
 use person_search_sim::world::{PathCache, TruthSampler};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

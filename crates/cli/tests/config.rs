@@ -15,8 +15,8 @@ fn printed_defaults_are_a_valid_config() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.toml");
     std::fs::write(&path, &r.stdout).unwrap();
-    let c = person_search_io::config::read_config(&path).unwrap();
-    assert_eq!(c, person_search_io::config::Config::default());
+    let c = person_search_sim::files::config::read_config(&path).unwrap();
+    assert_eq!(c, person_search_sim::files::config::Config::default());
     for section in [
         "[map]",
         "[model]",

@@ -46,7 +46,7 @@
 //! speed = 0.5               # m/s
 //! t_max = 200.0             # s
 //!
-//! [simulation]              # the simulated robot of `trials`
+//! [simulation]              # the simulated robot of `trials` (person-search-sim)
 //! dt = 0.1                  # s
 //! speed = 0.5               # m/s
 //! l_fail = 100.0            # m
@@ -58,13 +58,20 @@
 //!
 //! `learn` reads `[model]`, `[learn]` and `[found]`, `plan` and `evaluate` read `[map]` and `[planner]`,
 //! `trials` all of them; command-line flags override the file.
+//!
+//! The `[simulation]` section belongs to the simulator (`person-search-sim`), which this crate
+//! does not depend on: [`Config`] is generic over it ([`SimulationSection`]). `Config` alone
+//! (`Config<NoSimulation>`, what [`read_config`] returns) is the planning configuration: it
+//! accepts a `[simulation]` section without reading it, and [`Config::defaults_toml`] leaves it
+//! out. `person_search_sim::files::config::Config` is `Config<SimParams>`, the whole file.
 
+use std::fmt::Debug;
 use std::path::Path;
 
 use person_search_core::model::{FoundParams, LearnParams, ModelParams};
 use person_search_core::planner::PlannerParams;
-use person_search_sim::execution::sim::SimParams;
-use serde::{Deserialize, Serialize};
+use serde::de::{DeserializeOwned, IgnoredAny};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use thiserror::Error;
 
 /// Map-related parameters.
@@ -87,10 +94,61 @@ impl Default for MapParams {
     }
 }
 
-/// The whole configuration.
+/// The `[simulation]` section of a configuration, owned by the crate that simulates.
+pub trait SimulationSection:
+    Debug + Clone + PartialEq + Default + Serialize + DeserializeOwned
+{
+    /// Checks the section.
+    ///
+    /// # Errors
+    /// A message naming the first invalid key.
+    fn validate(&self) -> Result<(), String>;
+
+    /// Whether the section is left out of written configurations (default: no).
+    fn is_skipped(&self) -> bool {
+        false
+    }
+}
+
+/// `[simulation]` as a program without the simulator reads it: accepted whatever it holds,
+/// never checked, never written.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NoSimulation;
+
+impl Serialize for NoSimulation {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_unit()
+    }
+}
+
+impl<'de> Deserialize<'de> for NoSimulation {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        IgnoredAny::deserialize(deserializer).map(|_| NoSimulation)
+    }
+}
+
+impl SimulationSection for NoSimulation {
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn is_skipped(&self) -> bool {
+        true
+    }
+}
+
+/// The whole configuration, with the `[simulation]` section `S` ([`NoSimulation`]: the
+/// planning configuration).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Config {
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(
+        serialize = "S: SimulationSection",
+        deserialize = "S: SimulationSection"
+    )
+)]
+pub struct Config<S = NoSimulation> {
     /// `[map]`.
     pub map: MapParams,
     /// `[model]`.
@@ -103,7 +161,8 @@ pub struct Config {
     pub planner: PlannerParams,
     /// `[simulation]`: the simulated robot and its perception in `trials` (its detection radius
     /// is always `[planner.actions] detection_radius`).
-    pub simulation: SimParams,
+    #[serde(skip_serializing_if = "SimulationSection::is_skipped")]
+    pub simulation: S,
 }
 
 /// Why a configuration file was refused.
@@ -135,7 +194,7 @@ pub enum ConfigError {
     },
 }
 
-impl Config {
+impl<S: SimulationSection> Config<S> {
     /// Checks every section.
     ///
     /// # Errors
@@ -163,43 +222,59 @@ impl Config {
 
     /// The defaults as TOML text.
     pub fn defaults_toml() -> String {
-        let body = toml::to_string_pretty(&Config::default()).unwrap_or_default();
+        let body = toml::to_string_pretty(&Self::default()).unwrap_or_default();
         format!(
             "# person-search configuration: every key is optional; these are the defaults (the\n\
              # paper's values). Units: metres, seconds, events per second.\n\n{body}"
         )
     }
+
+    /// Reads and validates a configuration file.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file and the key.
+    pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = crate::input::read_text_limited(path, crate::input::InputKind::Config).map_err(
+            |cause| ConfigError::Io {
+                file: file.clone(),
+                cause,
+            },
+        )?;
+        Self::parse(&file, &text)
+    }
+
+    /// Parses and validates configuration text (`file` names it in errors).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file and the key.
+    pub fn parse(file: &str, text: &str) -> Result<Self, ConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+            file: file.to_string(),
+            message: e.to_string().replace('\n', " ").trim().to_string(),
+        })?;
+        config.validate().map_err(|message| ConfigError::Invalid {
+            file: file.to_string(),
+            message,
+        })?;
+        Ok(config)
+    }
 }
 
-/// Reads and validates a configuration file.
+/// Reads and validates the planning configuration (`[simulation]` accepted unread).
 ///
 /// # Errors
 /// [`ConfigError`] naming the file and the key.
 pub fn read_config(path: &Path) -> Result<Config, ConfigError> {
-    let file = path.display().to_string();
-    let text = crate::input::read_text_limited(path, crate::input::InputKind::Config).map_err(
-        |cause| ConfigError::Io {
-            file: file.clone(),
-            cause,
-        },
-    )?;
-    parse_config(&file, &text)
+    Config::read(path)
 }
 
-/// Parses and validates configuration text (`file` names it in errors).
+/// Parses and validates the planning configuration (`file` names it in errors).
 ///
 /// # Errors
 /// [`ConfigError`] naming the file and the key.
 pub fn parse_config(file: &str, text: &str) -> Result<Config, ConfigError> {
-    let config: Config = toml::from_str(text).map_err(|e| ConfigError::Syntax {
-        file: file.to_string(),
-        message: e.to_string().replace('\n', " ").trim().to_string(),
-    })?;
-    config.validate().map_err(|message| ConfigError::Invalid {
-        file: file.to_string(),
-        message,
-    })?;
-    Ok(config)
+    Config::parse(file, text)
 }
 
 #[cfg(test)]
@@ -208,11 +283,23 @@ mod tests {
 
     #[test]
     fn defaults_round_trip() {
-        let text = Config::defaults_toml();
+        let text = <Config>::defaults_toml();
         let back = parse_config("defaults.toml", &text).unwrap();
         assert_eq!(back, Config::default());
         assert!(text.contains("[planner.actions]"));
         assert!(text.contains("t_max = 200.0"));
+        assert!(!text.contains("[simulation]"));
+    }
+
+    #[test]
+    fn the_simulation_section_is_accepted_unread() {
+        let c = parse_config(
+            "c.toml",
+            "[planner]\nplaces = 4\n[simulation]\ndt = 0.5\nsight = \"glass\"\nanything = 1\n",
+        )
+        .unwrap();
+        assert_eq!(c.planner.places, 4);
+        assert_eq!(c.simulation, NoSimulation);
     }
 
     #[test]
@@ -243,8 +330,6 @@ mod tests {
             ("[map]\nframe_id = \"a;b\"\n", "frame_id"),
             ("[model]\ncell_size = 0\n", "cell_size"),
             ("[learn]\nstep = -1\n", "step"),
-            ("[simulation]\ndt = 0.5\n", "dt"),
-            ("[simulation]\nsight = \"glass\"\n", "sight"),
             ("not toml at all [", "c.toml"),
             ("[planner]\nobjective = \"fast\"\n", "objective"),
             ("[planner]\ndeadline = 300\n", "deadline"),

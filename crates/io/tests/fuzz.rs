@@ -1,6 +1,7 @@
 //! Parser fuzzing (issue 12): mutated and arbitrary bytes given to every reader — map YAML, PGM
-//! and PNG images, CSV logs, the model, tree, truth and places JSON, the configuration TOML and
-//! the dataset importers — never panic: each returns `Ok` or `Err`.
+//! and PNG images, CSV logs, the model and tree JSON, the configuration TOML and the dataset
+//! importers — never panic: each returns `Ok` or `Err`. (The simulation's readers, truth and
+//! places JSON and the configuration with `[simulation]`, are fuzzed in person-search-sim.)
 //!
 //! Each target runs `FUZZ_CASES` cases (default 48, a short run in the normal test suite); a
 //! longer run: `FUZZ_CASES=20000 cargo test --release -p person-search-io --test tests fuzz`.
@@ -110,24 +111,18 @@ fn png_seed() -> Vec<u8> {
     out
 }
 
+/// The planning configuration's defaults and a `[simulation]` section (accepted unread).
+fn config_seed() -> Vec<u8> {
+    let mut text = <person_search_io::config::Config>::defaults_toml();
+    text.push_str("\n[simulation]\ndt = 0.1\nsight = \"walls\"\n");
+    text.into_bytes()
+}
+
 const TREE: &str = r#"{"type": "sequence", "children": [
   {"type": "action", "name": "A1", "p_success": 0.8, "mu": 0.1, "nu": 0.5},
   {"type": "fallback", "children": [
     {"type": "action", "name": "A2", "p_success": 0.6, "mu": 0.05, "nu": 0.2},
     {"type": "condition", "name": "C", "p_success": 0.5}]}]}"#;
-
-const TRUTH: &str = r#"{"schema": "person-search/truth/1", "description": "fuzz", "seed": 1,
-  "time": {"origin": "t is seconds since a start", "period": 86400.0},
-  "walking": {"radius": 0.25, "clearance": 0.3, "speed_mean": 1.3, "speed_sd": 0.12,
-    "speed_min": 0.9, "speed_max": 1.7, "lateral_sd": 0.35, "lateral_max": 0.8,
-    "seat_jitter": 0.1},
-  "endpoints": [{"name": "a", "kind": "entrance", "x": 2.0, "y": 5.0},
-    {"name": "b", "kind": "entrance", "x": 8.0, "y": 5.0}],
-  "areas": [],
-  "flows": [{"name": "f", "profile": [{"at": 0.0, "per_hour": 10.0},
-      {"at": 86400.0, "per_hour": 10.0}],
-    "origins": [{"endpoint": "a", "weight": 1.0}],
-    "destinations": [{"endpoint": "b", "weight": 1.0}], "return_to_origin": 0.0}]}"#;
 
 /// Writes `bytes` to `dir/name` and returns the path.
 fn put(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
@@ -191,17 +186,13 @@ proptest! {
     fn fuzz_json_and_toml(
         model in inputs(model_seed()),
         tree in inputs(TREE.as_bytes().to_vec()),
-        truth in inputs(TRUTH.as_bytes().to_vec()),
-        places in inputs(br#"[{"name": "a", "x": 5.0, "y": 5.0}, {"name": "b", "x": 1, "y": 2}]"#.to_vec()),
-        toml in inputs(person_search_io::config::Config::defaults_toml().into_bytes()),
+        toml in inputs(config_seed()),
     ) {
         let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
         let f = Path::new("fuzz.json");
         let _ = parse_model(f, &text(&model));
         let _ = person_search_sbt::json::parse_tree(&text(&tree));
         let _ = person_search_io::json::check_unique_keys(&text(&tree));
-        let _ = person_search_io::world::parse_truth(f, &text(&truth));
-        let _ = person_search_io::world::parse_places(f, &text(&places));
         let _ = person_search_io::config::parse_config("fuzz.toml", &text(&toml));
     }
 }

@@ -7,4 +7,3 @@ mod map;
 mod model_file;
 mod rosbag;
 mod util;
-mod world;

@@ -8,7 +8,10 @@
 //! - [`execution`]: executing trees on a robot (the robot interface, the leaves, a simulator),
 //!   simulated field trials and the calibration of their predictions.
 //! - [`evaluate`]: the model-based evaluation of the strategies from many start poses.
+//! - [`files`]: the simulation's file formats (the demo world's files, evaluation and trial
+//!   files, the configuration with its `[simulation]` section), on top of `person-search-io`.
 
 pub mod evaluate;
 pub mod execution;
+pub mod files;
 pub mod world;

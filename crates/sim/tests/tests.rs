@@ -3,4 +3,6 @@
 mod calibration;
 mod evaluate;
 mod execution;
+mod fuzz;
 mod office;
+mod world;

@@ -25,16 +25,16 @@ use person_search_core::model::{ModelParams, PeopleModel};
 use person_search_core::planner::{Plan, PlanRates, Strategy};
 use person_search_core::planning::PlanningSpace;
 use person_search_io::atomic::{OutputDir, create_dir, write_atomic};
-use person_search_io::config::Config;
 use person_search_io::map::load_map;
 use person_search_io::model_file::{ModelMeta, write_model};
 use person_search_io::plan_file::InputsJson;
-use person_search_io::world::write_demo;
 use person_search_report::heatmap::{HeatmapOptions, rate_heatmap};
 use person_search_report::html::{Page, figure, para, pre, table};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, LineSeries, line_plot};
 use person_search_sim::evaluate::{EvalParams, PoseResult, evaluate, summarize};
+use person_search_sim::files::config::Config;
+use person_search_sim::files::world::write_demo;
 use person_search_sim::world::{DemoParams, RateParams, generate_demo};
 use serde::Serialize;
 

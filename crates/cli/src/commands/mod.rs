@@ -27,7 +27,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Evaluate(a) => evaluate::run(&a),
         Command::Trials(a) => trials::run(&a),
         Command::Config => {
-            crate::out!("{}", person_search_io::config::Config::defaults_toml());
+            crate::out!(
+                "{}",
+                person_search_sim::files::config::Config::defaults_toml()
+            );
             Ok(())
         }
         Command::Import(c) => import::run(&c),

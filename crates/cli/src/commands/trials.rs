@@ -16,11 +16,6 @@ use person_search_io::atomic::{OutputDir, write_atomic};
 use person_search_io::input::{InputKind, read_text_limited};
 use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
-use person_search_io::trials_file::{
-    TrialsMeta, calibration_json, calibration_md, method_name, runs_csv, start_times_text,
-    table_json, table_md,
-};
-use person_search_io::world::{parse_truth, read_places};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
 use person_search_sim::execution::calibration::{Calibration, RELIABILITY_BINS, calibrate};
@@ -29,6 +24,11 @@ use person_search_sim::execution::sim::{Sight, SimParams, SimWorld};
 use person_search_sim::execution::trials::{
     HelpPlace, StartTimes, TableRow, TrialInputs, TrialParams, Trials, run_trials, summarize,
 };
+use person_search_sim::files::trials_file::{
+    TrialsMeta, calibration_json, calibration_md, method_name, runs_csv, start_times_text,
+    table_json, table_md,
+};
+use person_search_sim::files::world::{parse_truth, read_places};
 use person_search_sim::world::{TRUTH_SCHEMA, TruthSampler};
 
 use crate::shared::config::{ObjectiveArgs, apply_objective_flags, apply_rates_flag, load_config};

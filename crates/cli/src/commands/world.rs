@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use person_search_io::world::write_demo;
+use person_search_sim::files::world::write_demo;
 use person_search_sim::world::{DemoParams, DemoStage, RateParams, generate_demo};
 
 /// `person-search world ...`

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::planner::RatesChoice;
 use person_search_core::planner::opt::Objective;
-use person_search_io::config::{Config, read_config};
+use person_search_sim::files::config::{Config, read_config};
 
 /// The configuration from `--config` (or the defaults).
 pub fn load_config(path: Option<&Path>) -> Result<Config> {

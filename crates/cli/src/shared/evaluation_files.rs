@@ -2,12 +2,12 @@
 
 use anyhow::Result;
 use person_search_core::planner::Strategy;
-use person_search_io::eval_file::{
-    SUMMARY_SCHEMA, SummaryJson, paper_medians, results_csv, summary_md,
-};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot};
 use person_search_sim::evaluate::{EvalParams, EvalSummary};
+use person_search_sim::files::eval_file::{
+    SUMMARY_SCHEMA, SummaryJson, paper_medians, results_csv, summary_md,
+};
 
 use crate::output::json_text;
 
@@ -97,7 +97,7 @@ pub fn render(
     results: &[person_search_sim::evaluate::PoseResult],
     summary: &EvalSummary,
     eval: &EvalParams,
-    config: &person_search_io::config::Config,
+    config: &person_search_sim::files::config::Config,
     bin: usize,
 ) -> Result<Vec<(&'static str, String)>> {
     let json = json_text(&SummaryJson {

@@ -6,10 +6,10 @@ use anyhow::{Context, Result};
 use person_search_core::planner::Plan;
 use person_search_io::atomic::write_atomic;
 use person_search_io::bt_xml::{ExportOptions, export, facing_yaws, write_tree};
-use person_search_io::config::Config;
 use person_search_io::plan_file::{InputsJson, plan_json};
 use person_search_report::plan_svg::{PlanPictureOptions, plan_picture};
 use person_search_sbt::Engine;
+use person_search_sim::files::config::Config;
 
 use crate::output::json_text;
 use crate::shared::world::World;

@@ -7,9 +7,9 @@ use clap::Args;
 use person_search_core::model::PeopleModel;
 use person_search_core::planner::PlanRates;
 use person_search_core::planning::PlanningSpace;
-use person_search_io::config::Config;
 use person_search_io::map::{LoadedMap, load_map};
 use person_search_io::model_file::read_model;
+use person_search_sim::files::config::Config;
 
 use crate::shared::parse::parse_time_of_day;
 

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use person_search_io::logs::{read_poses, read_tracks};
 use person_search_io::map::load_map;
-use person_search_io::world::{read_places, read_truth, write_demo};
+use person_search_sim::files::world::{read_places, read_truth, write_demo};
 use person_search_sim::world::{DemoParams, PatrolParams, RateParams, generate_demo};
 
 const FILES: [&str; 6] = [

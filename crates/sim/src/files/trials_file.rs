@@ -51,7 +51,7 @@
 //! # `calibration.json`
 //! `{"schema": "person-search/calibration/1", "people", "runs", "seed", "t_max", "interval":
 //! "wilson", "outcome", "checkpoints": [t, …], "cells": [...], "strategies": [...], "overall",
-//! "reliability"}` (see [`person_search_sim::execution::calibration`]):
+//! "reliability"}` (see [`crate::execution::calibration`]):
 //! - each of `cells` (one per place and strategy): `place`, `strategy`, `method`, `engine` (the
 //!   strategy's own), `runs`, `brier_exact`, `brier_predicted` (at t_max), `checkpoints`: one
 //!   row per checkpoint with `t`, `runs`, `predicted_mean` (own engine), `exact_mean`,
@@ -75,13 +75,11 @@
 
 use std::fmt::Write as _;
 
+use crate::execution::calibration::{Calibration, CheckpointRow, RELIABILITY_BINS, ReliabilityBin};
+use crate::execution::sim::SimParams;
+use crate::execution::trials::{StartTimes, TableRow, Trials};
 use person_search_core::planner::Strategy;
 use person_search_core::stats::Summary;
-use person_search_sim::execution::calibration::{
-    Calibration, CheckpointRow, RELIABILITY_BINS, ReliabilityBin,
-};
-use person_search_sim::execution::sim::SimParams;
-use person_search_sim::execution::trials::{StartTimes, TableRow, Trials};
 use serde::Serialize;
 
 /// Schema id of `table.json`.

@@ -2,11 +2,11 @@
 //!
 //! | file | content |
 //! |---|---|
-//! | `map.yaml`, `map.pgm` | the occupancy map ([`crate::map::write_map`]) |
+//! | `map.yaml`, `map.pgm` | the occupancy map ([`person_search_io::map::write_map`]) |
 //! | `truth.json` | the truth people process ([`Truth`], schema `person-search/truth/1`) |
 //! | `places.json` | named help locations, a JSON array `[{"name", "x", "y"}]`, metres, map frame |
-//! | `poses.csv` | robot poses `t,x,y,yaw` ([`crate::logs`]) |
-//! | `tracks.csv` | people tracks `t,track_id,x,y` ([`crate::logs`]) |
+//! | `poses.csv` | robot poses `t,x,y,yaw` ([`person_search_io::logs`]) |
+//! | `tracks.csv` | people tracks `t,track_id,x,y` ([`person_search_io::logs`]) |
 //!
 //! JSON is written with two-space indentation, one object member per line, arrays of numbers
 //! on one line and arrays of objects or arrays with one element per line, so that the files
@@ -16,14 +16,14 @@
 use std::io;
 use std::path::{Path, PathBuf};
 
-use person_search_sim::world::{Demo, NamedPlace, TRUTH_SCHEMA, Truth};
+use crate::world::{Demo, NamedPlace, TRUTH_SCHEMA, Truth};
 use serde::Serialize;
 use serde_json::ser::Formatter;
 use thiserror::Error;
 
-use crate::atomic::{create_dir, write_atomic};
-use crate::logs;
-use crate::map::write_map;
+use person_search_io::atomic::{create_dir, write_atomic};
+use person_search_io::logs;
+use person_search_io::map::write_map;
 
 /// Why a world file could not be read or written.
 #[derive(Debug, Error)]
@@ -199,12 +199,11 @@ fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), World
 }
 
 fn read_text(path: &Path) -> Result<String, WorldFileError> {
-    crate::input::read_text_limited(path, crate::input::InputKind::World).map_err(|cause| {
-        WorldFileError::Read {
+    person_search_io::input::read_text_limited(path, person_search_io::input::InputKind::World)
+        .map_err(|cause| WorldFileError::Read {
             file: path.to_path_buf(),
             cause,
-        }
-    })
+        })
 }
 
 /// Writes `truth.json` atomically.
@@ -230,7 +229,7 @@ pub fn read_truth(path: &Path) -> Result<Truth, WorldFileError> {
 /// # Errors
 /// As [`read_truth`].
 pub fn parse_truth(path: &Path, text: &str) -> Result<Truth, WorldFileError> {
-    crate::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
+    person_search_io::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| invalid(path, format!("not valid JSON: {e}")))?;
     match value.get("schema").and_then(serde_json::Value::as_str) {
@@ -277,7 +276,7 @@ pub fn read_places(path: &Path) -> Result<Vec<NamedPlace>, WorldFileError> {
 /// # Errors
 /// As [`read_places`].
 pub fn parse_places(path: &Path, text: &str) -> Result<Vec<NamedPlace>, WorldFileError> {
-    crate::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
+    person_search_io::json::check_unique_keys(text).map_err(|e| invalid(path, e))?;
     let places: Vec<NamedPlace> = serde_json::from_str(text).map_err(|e| {
         invalid(
             path,

@@ -8,8 +8,8 @@
 
 use std::fmt::Write as _;
 
+use crate::evaluate::{EvalParams, EvalSummary, PoseResult};
 use person_search_core::planner::Strategy;
-use person_search_sim::evaluate::{EvalParams, EvalSummary, PoseResult};
 use serde::Serialize;
 
 /// Schema id of `summary.json`.
