@@ -8,4 +8,3 @@ mod map;
 mod model_file;
 mod rosbag;
 mod util;
-mod world;

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use person_search_core::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
 use person_search_io::atomic::{OutputDir, write_atomic};
+use person_search_sim::evaluate::{EvalParams, EvalSummary, evaluate, summarize};
 
 use crate::shared::config::load_config;
 use crate::shared::config_flags::{ConfigFlags, PlanSections};
@@ -59,11 +59,11 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
     a.settings.apply(&mut config, a.config.as_deref())?;
     let strategies = parse_strategies(a.strategies.as_deref())?;
-    if a.starts == 0 || a.starts > person_search_core::evaluate::MAX_STARTS {
+    if a.starts == 0 || a.starts > person_search_sim::evaluate::MAX_STARTS {
         bail!(
             "--starts {}: expected 1 to {} start poses",
             a.starts,
-            person_search_core::evaluate::MAX_STARTS
+            person_search_sim::evaluate::MAX_STARTS
         );
     }
     check_threads(a.threads)?;

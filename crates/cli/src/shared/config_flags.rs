@@ -11,7 +11,8 @@ use std::sync::OnceLock;
 use anyhow::{Result, anyhow};
 use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgMatches, Command, FromArgMatches};
-use person_search_io::config::{Config, ConfigKey, KEYS, KeyKind, SECTIONS};
+use person_search_io::config::{ConfigKey, KEYS, KeyKind, SECTIONS};
+use person_search_sim::files::config::Config;
 
 use crate::shared::parse::parse_time_of_day;
 

@@ -1,0 +1,8 @@
+//! Integration tests of the simulation (one test binary).
+
+mod calibration;
+mod evaluate;
+mod execution;
+mod fuzz;
+mod office;
+mod world;
