@@ -731,13 +731,13 @@ fn scan_bins(
 /// finite and ≥ 0 (and > 0 when it has a non-zero digit); any other token is parsed by serde
 /// and checked. `None` if a token is not a number or not valid (β must be > 0 unless `alpha`).
 fn scan_numbers(inner: &[u8], alpha: bool) -> Option<usize> {
+    // Runs of `1,` (cells at a prior of 1), eight bytes at a time.
+    const ONES: u64 = u64::from_le_bytes(*b"1,1,1,1,");
     let mut count = 0usize;
     let mut i = skip_ws(inner, 0);
     if i == inner.len() {
         return Some(0);
     }
-    // Runs of `1,` (cells at a prior of 1), eight bytes at a time.
-    const ONES: u64 = u64::from_le_bytes(*b"1,1,1,1,");
     loop {
         while let Some(chunk) = inner.get(i..i + 9) {
             let word = u64::from_le_bytes(chunk[..8].try_into().unwrap_or_default());
