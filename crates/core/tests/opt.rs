@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::planner::{office, rates};
+use crate::office::{office, rates};
 
 fn free_point(space: &PlanningSpace, rng: &mut ChaCha8Rng) -> person_search_core::grid::Point {
     loop {

@@ -3,6 +3,7 @@
 mod datasets;
 mod fuzz;
 mod fuzz_corpus;
+mod fuzz_mutate;
 mod logs;
 mod map;
 mod model_file;

@@ -1,6 +1,6 @@
-//! Fixtures shared by the tests: the synthetic 50 m × 25 m office and random rate fields of
-//! `person-search-core`'s planner tests (`crates/core/tests/planner.rs`), copied here because
-//! integration tests of different crates cannot share modules.
+//! Fixtures shared by the planner tests of `person-search-core` and `person-search-sim`: the
+//! synthetic 50 m × 25 m office and random rate fields. `crates/sim/tests/tests.rs` includes
+//! this file by path, since integration tests of different crates cannot share modules.
 
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::RateField;
