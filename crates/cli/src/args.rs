@@ -94,6 +94,11 @@ pub struct MapInfoArgs {
 pub struct MapFromTracksArgs {
     /// People tracks CSV `t,track_id,x,y` (e.g. from `import eth-ucy|edinburgh`).
     pub tracks: PathBuf,
+    /// Where the tracks CSV's fields are, when its columns are named differently:
+    /// `FIELD=COLUMN,…` for the fields t, track_id, x, y (e.g. `t=stamp,track_id=person`).
+    /// Columns that hold no field are skipped, with a warning.
+    #[arg(long, value_name = "FIELD=COLUMN,…")]
+    pub track_columns: Option<String>,
     /// The map_server YAML file to write (the PGM image goes beside it, same name).
     #[arg(long)]
     pub out: PathBuf,

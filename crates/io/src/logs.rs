@@ -4,8 +4,10 @@
 //! - comma-separated, UTF-8, one header line naming the columns; columns are found by name
 //!   (any order, names case-sensitive, surrounding spaces ignored);
 //! - poses: `t`, `x`, `y` required, `yaw` optional (radians); tracks: `t`, `track_id`, `x`, `y`
-//!   all required; a column with any other name is refused (so that a misspelt column is never
-//!   silently ignored), as is a repeated column;
+//!   all required; a file that names them differently says where they are with [`ColumnNames`]
+//!   (`FIELD=COLUMN,…`, the CLI's `--pose-columns` and `--track-columns`); columns holding no
+//!   field are skipped and listed in [`CsvLog::ignored`], which the CLI prints, so that a
+//!   misspelt column is never silently ignored; a column named twice is refused;
 //! - `t` in seconds (absolute Unix time, or time since a start stated with the learner's time
 //!   offset), `x`, `y` in metres in the map frame, `track_id` a non-negative integer;
 //! - every value must be a finite number: `nan`, `inf` and empty fields are refused with the
@@ -63,26 +65,17 @@ pub enum LogError {
         reason: String,
     },
     /// A required column is absent from the header.
-    #[error(
-        "{file}: line 1: missing column `{column}` (the header has: {found}; expected {expected})"
-    )]
+    #[error("{file}: line 1: missing column {name} (the header has: {found}; expected {expected})")]
     MissingColumn {
         /// The file.
         file: PathBuf,
-        /// The column.
+        /// The field.
         column: &'static str,
+        /// The column looked for, quoted: `` `x` ``, or `` `px` (field `x`, as the column
+        /// names say) `` when [`ColumnNames`] renames it.
+        name: String,
         /// The header's columns.
         found: String,
-        /// The accepted columns.
-        expected: &'static str,
-    },
-    /// A column that the format does not have.
-    #[error("{file}: line 1: unknown column `{column}` (expected {expected})")]
-    UnknownColumn {
-        /// The file.
-        file: PathBuf,
-        /// The column.
-        column: String,
         /// The accepted columns.
         expected: &'static str,
     },
@@ -134,24 +127,97 @@ const TRACK_HEADER: &str = "t,track_id,x,y";
 
 struct Columns {
     index: Vec<Option<usize>>,
+    ignored: Vec<String>,
+}
+
+/// Where the fields of a CSV log are: the file's column name for a field, where it is not the
+/// field's own name. The command line writes it `FIELD=COLUMN,…` (`--track-columns
+/// t=stamp,track_id=person`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ColumnNames {
+    renamed: Vec<(&'static str, String)>,
+}
+
+/// The fields of a poses CSV, in order; `t`, `x`, `y` are required.
+pub const POSE_FIELDS: [&str; 4] = ["t", "x", "y", "yaw"];
+/// The fields of a tracks CSV, all required.
+pub const TRACK_FIELDS: [&str; 4] = ["t", "track_id", "x", "y"];
+
+impl ColumnNames {
+    /// Parses `FIELD=COLUMN[,FIELD=COLUMN…]` for a log with `fields`.
+    ///
+    /// # Errors
+    /// A pair without `=`, an unknown or repeated field, an empty column name, or two fields
+    /// in one column, described without the flag's name.
+    pub fn parse(spec: &str, fields: &[&'static str]) -> Result<Self, String> {
+        let mut renamed: Vec<(&'static str, String)> = Vec::new();
+        for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let Some((field, column)) = pair.split_once('=') else {
+                return Err(format!("{pair:?} is not FIELD=COLUMN"));
+            };
+            let (field, column) = (field.trim(), column.trim());
+            let Some(&field) = fields.iter().find(|f| **f == field) else {
+                return Err(format!(
+                    "{field:?} is not a field (expected one of {})",
+                    fields.join(", ")
+                ));
+            };
+            if column.is_empty() {
+                return Err(format!("{field}: the column name is empty"));
+            }
+            if renamed.iter().any(|(f, _)| *f == field) {
+                return Err(format!("{field} is given twice"));
+            }
+            if let Some((other, _)) = renamed.iter().find(|(_, c)| c == column) {
+                return Err(format!(
+                    "{other} and {field} both name the column {column:?}"
+                ));
+            }
+            renamed.push((field, column.to_string()));
+        }
+        if renamed.is_empty() {
+            return Err("expected FIELD=COLUMN pairs, e.g. t=stamp,x=px".to_string());
+        }
+        Ok(Self { renamed })
+    }
+
+    /// The column that holds `field`.
+    fn name_of(&self, field: &'static str) -> &str {
+        self.renamed
+            .iter()
+            .find(|(f, _)| *f == field)
+            .map_or(field, |(_, c)| c.as_str())
+    }
+
+    fn is_renamed(&self, field: &'static str) -> bool {
+        self.renamed.iter().any(|(f, _)| *f == field)
+    }
+}
+
+/// A CSV log as read: its rows, and the columns of the file that hold no field (skipped).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvLog<T> {
+    /// The rows, in file order.
+    pub rows: Vec<T>,
+    /// Header names of the columns that were not read, in file order.
+    pub ignored: Vec<String>,
 }
 
 fn columns(
     file: &Path,
     header: &csv::StringRecord,
-    names: &[&'static str],
+    fields: &[&'static str],
     required: usize,
     expected: &'static str,
+    names: &ColumnNames,
 ) -> Result<Columns, LogError> {
-    let mut index = vec![None; names.len()];
+    let mut index = vec![None; fields.len()];
+    let mut ignored = Vec::new();
     for (k, raw) in header.iter().enumerate() {
         let name = raw.trim();
-        let Some(which) = names.iter().position(|n| *n == name) else {
-            return Err(LogError::UnknownColumn {
-                file: file.to_path_buf(),
-                column: crate::input::excerpt(name),
-                expected,
-            });
+        let Some(which) = fields.iter().position(|f| names.name_of(f) == name) else {
+            ignored.push(crate::input::excerpt(name));
+            continue;
         };
         if index[which].is_some() {
             return Err(LogError::DuplicateColumn {
@@ -161,11 +227,19 @@ fn columns(
         }
         index[which] = Some(k);
     }
-    for (k, n) in names.iter().enumerate().take(required) {
+    for (k, field) in fields.iter().enumerate().take(required) {
         if index[k].is_none() {
             return Err(LogError::MissingColumn {
                 file: file.to_path_buf(),
-                column: n,
+                column: field,
+                name: if names.is_renamed(field) {
+                    format!(
+                        "`{}` (field `{field}`, as the column names say)",
+                        names.name_of(field)
+                    )
+                } else {
+                    format!("`{field}`")
+                },
                 found: crate::input::excerpt(
                     &header.iter().map(str::trim).collect::<Vec<_>>().join(","),
                 ),
@@ -173,7 +247,7 @@ fn columns(
             });
         }
     }
-    Ok(Columns { index })
+    Ok(Columns { index, ignored })
 }
 
 struct Rows<'a> {
@@ -282,7 +356,15 @@ fn read_bytes(file: &Path) -> Result<Vec<u8>, LogError> {
 /// # Errors
 /// [`LogError`] for every malformed input (see the module documentation).
 pub fn read_poses(file: &Path) -> Result<Vec<Pose>, LogError> {
-    parse_poses(file, &read_bytes(file)?)
+    read_poses_with(file, &ColumnNames::default()).map(|log| log.rows)
+}
+
+/// Reads a poses CSV whose columns `names` says where to find.
+///
+/// # Errors
+/// As [`read_poses`].
+pub fn read_poses_with(file: &Path, names: &ColumnNames) -> Result<CsvLog<Pose>, LogError> {
+    parse_poses_with(file, &read_bytes(file)?, names)
 }
 
 /// Parses poses CSV text; `file` is used in messages only.
@@ -290,9 +372,21 @@ pub fn read_poses(file: &Path) -> Result<Vec<Pose>, LogError> {
 /// # Errors
 /// As [`read_poses`].
 pub fn parse_poses(file: &Path, bytes: &[u8]) -> Result<Vec<Pose>, LogError> {
+    parse_poses_with(file, bytes, &ColumnNames::default()).map(|log| log.rows)
+}
+
+/// Parses poses CSV text whose columns `names` says where to find.
+///
+/// # Errors
+/// As [`read_poses`].
+pub fn parse_poses_with(
+    file: &Path,
+    bytes: &[u8],
+    names: &ColumnNames,
+) -> Result<CsvLog<Pose>, LogError> {
     const EXPECTED: &str = "the columns t, x, y and optionally yaw";
     let (mut rows, head) = Rows::open(file, bytes, POSE_HEADER)?;
-    let c = columns(file, &head, &["t", "x", "y", "yaw"], 3, EXPECTED)?;
+    let c = columns(file, &head, &POSE_FIELDS, 3, EXPECTED, names)?;
     let [Some(ct), Some(cx), Some(cy), cyaw] = c.index[..] else {
         unreachable!("required columns were checked")
     };
@@ -321,7 +415,10 @@ pub fn parse_poses(file: &Path, bytes: &[u8]) -> Result<Vec<Pose>, LogError> {
             file: file.to_path_buf(),
         });
     }
-    Ok(out)
+    Ok(CsvLog {
+        rows: out,
+        ignored: c.ignored,
+    })
 }
 
 /// Reads a tracks CSV (`t,track_id,x,y`).
@@ -329,7 +426,15 @@ pub fn parse_poses(file: &Path, bytes: &[u8]) -> Result<Vec<Pose>, LogError> {
 /// # Errors
 /// [`LogError`] for every malformed input (see the module documentation).
 pub fn read_tracks(file: &Path) -> Result<Vec<TrackPoint>, LogError> {
-    parse_tracks(file, &read_bytes(file)?)
+    read_tracks_with(file, &ColumnNames::default()).map(|log| log.rows)
+}
+
+/// Reads a tracks CSV whose columns `names` says where to find.
+///
+/// # Errors
+/// As [`read_tracks`].
+pub fn read_tracks_with(file: &Path, names: &ColumnNames) -> Result<CsvLog<TrackPoint>, LogError> {
+    parse_tracks_with(file, &read_bytes(file)?, names)
 }
 
 /// Parses tracks CSV text; `file` is used in messages only.
@@ -337,9 +442,21 @@ pub fn read_tracks(file: &Path) -> Result<Vec<TrackPoint>, LogError> {
 /// # Errors
 /// As [`read_tracks`].
 pub fn parse_tracks(file: &Path, bytes: &[u8]) -> Result<Vec<TrackPoint>, LogError> {
+    parse_tracks_with(file, bytes, &ColumnNames::default()).map(|log| log.rows)
+}
+
+/// Parses tracks CSV text whose columns `names` says where to find.
+///
+/// # Errors
+/// As [`read_tracks`].
+pub fn parse_tracks_with(
+    file: &Path,
+    bytes: &[u8],
+    names: &ColumnNames,
+) -> Result<CsvLog<TrackPoint>, LogError> {
     const EXPECTED: &str = "the columns t, track_id, x, y";
     let (mut rows, head) = Rows::open(file, bytes, TRACK_HEADER)?;
-    let c = columns(file, &head, &["t", "track_id", "x", "y"], 4, EXPECTED)?;
+    let c = columns(file, &head, &TRACK_FIELDS, 4, EXPECTED, names)?;
     let [Some(ct), Some(cid), Some(cx), Some(cy)] = c.index[..] else {
         unreachable!("required columns were checked")
     };
@@ -368,7 +485,10 @@ pub fn parse_tracks(file: &Path, bytes: &[u8]) -> Result<Vec<TrackPoint>, LogErr
             file: file.to_path_buf(),
         });
     }
-    Ok(out)
+    Ok(CsvLog {
+        rows: out,
+        ignored: c.ignored,
+    })
 }
 
 /// The tracks CSV text of `points` (header `t,track_id,x,y`).

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use person_search_core::model::{Pose, TrackPoint};
 use person_search_io::logs::{
-    LogError, parse_poses, parse_tracks, read_poses, read_tracks, write_poses, write_tracks,
+    ColumnNames, LogError, POSE_FIELDS, TRACK_FIELDS, parse_poses, parse_poses_with, parse_tracks,
+    parse_tracks_with, read_poses, read_tracks, write_poses, write_tracks,
 };
 
 #[test]
@@ -143,18 +144,6 @@ fn bad_input_is_refused_with_file_line_and_column() {
         ),
         (
             Poses,
-            "t,x,y,theta\n0,1,2,3\n",
-            vec!["line 1", "unknown column `theta`", "yaw"],
-            |e| matches!(e, LogError::UnknownColumn { .. }),
-        ),
-        (
-            Tracks,
-            "t,track_id,x,y,cov_xx\n0,1,2,3,4\n",
-            vec!["unknown column `cov_xx`"],
-            |e| matches!(e, LogError::UnknownColumn { .. }),
-        ),
-        (
-            Poses,
             "t,x,x,y\n0,1,2,3\n",
             vec!["column `x` appears twice"],
             |e| matches!(e, LogError::DuplicateColumn { .. }),
@@ -278,4 +267,84 @@ fn bad_input_is_refused_with_file_line_and_column() {
         err.to_string()
             .contains("/nonexistent/poses.csv: cannot read")
     );
+}
+
+#[test]
+fn extra_columns_are_skipped_and_listed() {
+    let f = Path::new("log.csv");
+    let poses = parse_poses_with(
+        f,
+        b"t,x,theta,y\n0,1,0.5,2\n1,3,0.5,4\n",
+        &ColumnNames::default(),
+    )
+    .unwrap();
+    assert_eq!(poses.ignored, ["theta"]);
+    assert_eq!(
+        poses.rows,
+        parse_poses(f, b"t,x,y\n0,1,2\n1,3,4\n").unwrap()
+    );
+    assert!(poses.rows.iter().all(|p| p.yaw.is_none()));
+    let tracks = parse_tracks_with(
+        f,
+        b"cov_xx,t,track_id,x,y,label\n9,0,1,2,3,a\n9,1,1,2.5,3,b\n",
+        &ColumnNames::default(),
+    )
+    .unwrap();
+    assert_eq!(tracks.ignored, ["cov_xx", "label"]);
+    assert_eq!(
+        tracks.rows,
+        parse_tracks(f, b"t,track_id,x,y\n0,1,2,3\n1,1,2.5,3\n").unwrap()
+    );
+}
+
+#[test]
+fn renamed_columns_are_read_as_their_fields() {
+    let f = Path::new("log.csv");
+    let names = ColumnNames::parse("t=stamp, track_id=person,x=px,y=py", &TRACK_FIELDS).unwrap();
+    let renamed = parse_tracks_with(
+        f,
+        b"stamp,person,py,px,t\n0,7,3,2,99\n0.5,7,3.5,2,99\n",
+        &names,
+    )
+    .unwrap();
+    // The file's own `t` column holds no field once `t` is read from `stamp`.
+    assert_eq!(renamed.ignored, ["t"]);
+    assert_eq!(
+        renamed.rows,
+        parse_tracks(f, b"t,track_id,x,y\n0,7,2,3\n0.5,7,2,3.5\n").unwrap()
+    );
+    let yaw = ColumnNames::parse("yaw=theta", &POSE_FIELDS).unwrap();
+    let poses = parse_poses_with(f, b"t,x,y,theta\n0,1,2,0.25\n", &yaw).unwrap();
+    assert_eq!(poses.rows[0].yaw, Some(0.25));
+    assert!(poses.ignored.is_empty());
+    // A renamed column that is not there names both names.
+    let e = parse_tracks_with(f, b"t,track_id,x,y\n0,1,2,3\n", &names)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("missing column `stamp` (field `t`, as the column names say)"),
+        "{e}"
+    );
+    assert!(matches!(
+        parse_tracks_with(f, b"t,track_id,x,y\n0,1,2,3\n", &names),
+        Err(LogError::MissingColumn { column: "t", .. })
+    ));
+}
+
+#[test]
+fn column_names_are_checked() {
+    for (spec, piece) in [
+        ("t", "is not FIELD=COLUMN"),
+        (
+            "time=t",
+            "\"time\" is not a field (expected one of t, track_id, x, y)",
+        ),
+        ("x=", "x: the column name is empty"),
+        ("x=a,x=b", "x is given twice"),
+        ("x=a,y=a", "x and y both name the column \"a\""),
+        (" , ", "expected FIELD=COLUMN pairs"),
+    ] {
+        let e = ColumnNames::parse(spec, &TRACK_FIELDS).unwrap_err();
+        assert!(e.contains(piece), "{spec:?}: {e}");
+    }
 }

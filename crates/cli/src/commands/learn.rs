@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::shared::logs::{read_poses, read_tracks};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::{GridGeometry, Point};
@@ -11,7 +12,6 @@ use person_search_core::model::{
     learn_found_from_robot, learn_found_static, learn_from_robot, learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
-use person_search_io::logs::{read_poses, read_tracks};
 use person_search_io::map::load_map;
 use person_search_io::model_file::{ModelMeta, write_model};
 use serde::Serialize;
@@ -34,6 +34,16 @@ pub struct LearnArgs {
     /// Robot poses CSV `t,x,y[,yaw]` (sorted by time).
     #[arg(long)]
     pub poses: Option<PathBuf>,
+    /// Where the tracks CSV's fields are, when its columns are named differently:
+    /// `FIELD=COLUMN,…` for the fields t, track_id, x, y (e.g. `t=stamp,track_id=person`).
+    /// Columns that hold no field are skipped, with a warning.
+    #[arg(long, value_name = "FIELD=COLUMN,…")]
+    pub track_columns: Option<String>,
+    /// Where the poses CSV's fields are, when its columns are named differently:
+    /// `FIELD=COLUMN,…` for the fields t, x, y, yaw (e.g. `yaw=theta`). Columns that hold no
+    /// field are skipped, with a warning.
+    #[arg(long, value_name = "FIELD=COLUMN,…")]
+    pub pose_columns: Option<String>,
     /// A fixed observer (camera): every free cell is observed from the first to the last track
     /// point.
     #[arg(long = "static", id = "static_observer")]
@@ -101,7 +111,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         bail!("--tz and --{start_flag} cannot be combined: with --tz the logs' t is Unix time");
     }
     check_writable_file(&a.out)?;
-    let mut tracks = read_tracks(&a.tracks)?;
+    let mut tracks = read_tracks(&a.tracks, a.track_columns.as_deref())?;
     if let Some(c) = &clock {
         let local = c
             .localise(&[], &tracks)
@@ -151,7 +161,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     check_overlap(&a.tracks, &tracks, model.geometry())?;
     let mut found_stats = None;
     let (stats, observer) = if let Some(poses_path) = &a.poses {
-        let mut poses = read_poses(poses_path)?;
+        let mut poses = read_poses(poses_path, a.pose_columns.as_deref())?;
         if let Some(c) = &clock {
             let local = c
                 .localise(&poses, &[])

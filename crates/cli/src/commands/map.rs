@@ -5,7 +5,6 @@ use person_search_core::grid::{
     GridGeometry, MAX_GRID_SIDE, Occupancy, OccupancyCounts, OccupancyGrid,
 };
 use person_search_core::planning::PlanningSpace;
-use person_search_io::logs::read_tracks;
 use person_search_io::map::{MapMode, load_map, write_map_yaml};
 use serde::Serialize;
 
@@ -192,7 +191,7 @@ pub fn from_tracks(a: &MapFromTracksArgs) -> Result<()> {
             a.out.display()
         );
     }
-    let points = read_tracks(&a.tracks)?;
+    let points = crate::shared::logs::read_tracks(&a.tracks, a.track_columns.as_deref())?;
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,

@@ -13,7 +13,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use person_search_core::planner::Strategy;
 use person_search_io::atomic::{OutputDir, write_atomic};
 use person_search_io::input::{InputKind, read_text_limited};
-use person_search_io::logs::read_tracks;
 use person_search_io::model_file::{MODEL_SCHEMA, is_model_schema, parse_model};
 use person_search_report::plan_svg::strategy_colour;
 use person_search_report::plots::{BoxPlotOptions, BoxSeries, box_plot, reliability_plot};
@@ -56,6 +55,11 @@ pub struct TrialsArgs {
     /// `import eth-ucy|edinburgh`), replayed from a random (or --replay-offset) time and looped.
     #[arg(long)]
     pub replay: Option<PathBuf>,
+    /// Where --replay's fields are, when its columns are named differently:
+    /// `FIELD=COLUMN,…` for the fields t, track_id, x, y (e.g. `t=stamp,track_id=person`).
+    /// Columns that hold no field are skipped, with a warning.
+    #[arg(long, value_name = "FIELD=COLUMN,…")]
+    pub track_columns: Option<String>,
     /// The simulated people follow the planning model's own assumptions: Poisson appearances at
     /// its rates, found on appearance within r (for checking the simulator and the analysis).
     #[arg(long)]
@@ -209,7 +213,7 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
         };
     }
     if let Some(path) = &a.replay {
-        let points = read_tracks(path)?;
+        let points = crate::shared::logs::read_tracks(path, a.track_columns.as_deref())?;
         let replay = Replay::new(&points, world.map.grid.geometry())
             .with_context(|| format!("--replay {}", path.display()))?;
         let (n, on) = replay.points();
