@@ -72,6 +72,7 @@ fn learn_query_info_render() {
         "6.9,5.1",
         "--time",
         "08:30",
+        "--json",
     ]);
     assert_eq!(r.code, Some(0), "{r:?}");
     let q: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
@@ -84,12 +85,34 @@ fn learn_query_info_render() {
     assert!((q["variance"].as_f64().unwrap() - 5.0 / 601.0 / 601.0).abs() < 1e-15);
     assert_eq!(q["cell"]["i"], 6);
     // Every bin when none is chosen; bin 9 was never observed.
-    let r = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
+    let r = run(&["model", "query", s(&model), "--at", "6.9,5.1", "--json"]);
     assert_eq!(r.code, Some(0), "{r:?}");
     let q: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(q["bins"].as_array().unwrap().len(), 24);
     assert_eq!(q["bins"][9]["observed"], false);
     assert_eq!(q["bins"][9]["admissible_rate"], 0.0);
+    // Without --json: a table, one row per bin (bin 8: α = 5, β = 601 s, observed).
+    let r = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(r.stdout.contains("cell (6, 5)"), "{}", r.stdout);
+    let row8: Vec<&str> = r
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("8 08:00"))
+        .expect("a row for bin 8")
+        .split_whitespace()
+        .collect();
+    assert_eq!(&row8[4..8], ["5.00", "601", "600", "yes"], "{}", r.stdout);
+    let table_rows = r
+        .stdout
+        .lines()
+        .filter(|l| {
+            l.split_whitespace()
+                .next()
+                .is_some_and(|w| w.parse::<u32>().is_ok())
+        })
+        .count();
+    assert_eq!(table_rows, 24, "{}", r.stdout);
     let r = run(&["model", "info", s(&model), "--json"]);
     assert_eq!(r.code, Some(0), "{r:?}");
     let info: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();

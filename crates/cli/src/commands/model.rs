@@ -20,7 +20,8 @@ use crate::shared::world::BinChoice;
 pub enum ModelCommand {
     /// Grid, bins, prior and per-bin summary of a model file.
     Info(ModelInfoArgs),
-    /// Rate, variance, α and β of the cell at a point, as JSON.
+    /// Rate, variance, α and β of the cell at a point, and the found layer there (a table, or
+    /// JSON with --json).
     Query(ModelQueryArgs),
     /// An SVG heat map of one bin's rates over the map.
     Render(ModelRenderArgs),
@@ -47,6 +48,9 @@ pub struct ModelQueryArgs {
     /// The bin (default: every bin, as a list).
     #[command(flatten)]
     pub when: BinChoice,
+    /// Print the answer as JSON (schema `person-search/model-query/1`) instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `person-search model render`
@@ -338,8 +342,79 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
         one,
         bins,
     };
-    crate::out!("{}", json_text(&out)?);
+    if a.json {
+        crate::out!("{}", json_text(&out)?);
+    } else {
+        let rows: Vec<&Query> = out.one.iter().chain(out.bins.iter().flatten()).collect();
+        crate::out!(
+            "{}",
+            query_table(&a.model, p, (i, j), c, &rows, model.found().is_some())
+        );
+    }
     Ok(())
+}
+
+/// `model query`'s answer as a table: one row per bin.
+fn query_table(
+    file: &std::path::Path,
+    p: person_search_core::grid::Point,
+    (i, j): (usize, usize),
+    c: person_search_core::grid::Point,
+    rows: &[&Query],
+    found: bool,
+) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "{}: the point ({}, {}) lies in cell ({i}, {j}), centred at ({:.2}, {:.2}) m\n\
+         occurrence layer: posterior mean rate (events/s) and its sd, Gamma(α, β), seconds observed\n",
+        file.display(),
+        p.x,
+        p.y,
+        c.x,
+        c.y
+    );
+    if found {
+        s.push_str(
+            "found layer: seconds the detection zone was watched, P(someone there on arrival), \
+             arrival rate (/s), P(found within τ + 60 s)\n",
+        );
+    }
+    let _ = write!(
+        s,
+        "\n{:>4} {:>5} {:>11} {:>10} {:>7} {:>9} {:>9} {:>4}",
+        "bin", "start", "rate", "sd", "α", "β (s)", "seen (s)", "obs"
+    );
+    if found {
+        let _ = write!(
+            s,
+            " {:>10} {:>7} {:>10} {:>8}",
+            "watched", "present", "arrival", "p(60 s)"
+        );
+    }
+    s.push('\n');
+    for q in rows {
+        let _ = write!(
+            s,
+            "{:>4} {:>5} {:>11.4e} {:>10.3e} {:>7.2} {:>9.0} {:>9.0} {:>4}",
+            q.bin,
+            q.bin_start,
+            q.rate,
+            q.variance.sqrt(),
+            q.alpha,
+            q.beta,
+            q.observed_seconds,
+            if q.observed { "yes" } else { "no" }
+        );
+        if let Some(f) = &q.found {
+            let _ = write!(
+                s,
+                " {:>10.0} {:>7.3} {:>10.3e} {:>8.3}",
+                f.wait_exposure, f.present, f.arrival_rate, f.p_found_60s
+            );
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// Runs `model render`.
