@@ -345,8 +345,8 @@ fn check_calibration(dir: &Path, cells: usize) -> serde_json::Value {
 fn trials_with_model_people_write_consistent_deterministic_files() {
     let tmp = tempfile::tempdir().unwrap();
     let (map, model) = small_world(tmp.path());
-    let go = |threads: &str, out: &Path| {
-        run(&[
+    let go_with = |threads: &str, out: &Path, extra: &[&str]| {
+        let mut args = vec![
             "trials",
             "--map",
             s(&map),
@@ -368,8 +368,11 @@ fn trials_with_model_people_write_consistent_deterministic_files() {
             threads,
             "--out",
             s(out),
-        ])
+        ];
+        args.extend_from_slice(extra);
+        run(&args)
     };
+    let go = |threads: &str, out: &Path| go_with(threads, out, &[]);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     let r = go("1", &a);
     assert_eq!(r.code, Some(0), "{r:?}");
@@ -401,6 +404,22 @@ fn trials_with_model_people_write_consistent_deterministic_files() {
             "{f} differs between 1 and 2 threads"
         );
     }
+    // --json prints table.json and calibration.json as written, and the run count.
+    let c = tmp.path().join("c");
+    let r = go_with("1", &c, &["--json"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let printed: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(printed["schema"], "person-search/trials-summary/1");
+    assert_eq!(printed["runs"], 24);
+    let written = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(c.join(f)).unwrap()).unwrap()
+    };
+    assert_eq!(printed["table"], written("table.json"));
+    assert_eq!(printed["calibration"], written("calibration.json"));
+    assert_eq!(
+        std::fs::read(a.join("runs.csv")).unwrap(),
+        std::fs::read(c.join("runs.csv")).unwrap()
+    );
 }
 
 #[test]

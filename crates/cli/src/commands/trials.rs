@@ -111,6 +111,10 @@ pub struct TrialsArgs {
     /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Print the summary as JSON (schema `person-search/trials-summary/1`: the contents of
+    /// table.json and calibration.json, the warnings and the run time) instead of the table.
+    #[arg(long)]
+    pub json: bool,
     /// Output folder for runs.csv, table.json, table.md, time.svg, calibration.json,
     /// calibration.md and calibration.svg.
     #[arg(long)]
@@ -247,13 +251,35 @@ pub fn run(a: &TrialsArgs) -> Result<()> {
         write_atomic(&stage.path().join(name), text.as_bytes())?;
     }
     stage.commit()?;
-    print_summary(
-        &done.trials,
-        &done.rows,
-        &done.calibration,
-        done.elapsed,
-        &a.out,
-    )?;
+    if a.json {
+        let file = |name: &str| -> Result<serde_json::Value> {
+            let text = done
+                .files
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or("null", |(_, t)| t.as_str());
+            serde_json::from_str(text).with_context(|| format!("cannot re-read {name}"))
+        };
+        let printed = serde_json::json!({
+            "schema": "person-search/trials-summary/1",
+            "seconds": done.elapsed,
+            "out": a.out.display().to_string(),
+            "files": NAMES,
+            "runs": done.trials.records.len(),
+            "warnings": done.trials.warnings,
+            "table": file("table.json")?,
+            "calibration": file("calibration.json")?,
+        });
+        crate::out!("{}", crate::output::json_text(&printed)?);
+    } else {
+        print_summary(
+            &done.trials,
+            &done.rows,
+            &done.calibration,
+            done.elapsed,
+            &a.out,
+        )?;
+    }
     Ok(())
 }
 
