@@ -333,20 +333,49 @@ pub fn draw_marks(svg: &mut Svg, view: &View, marks: &[Mark]) {
     svg.close_group();
 }
 
+/// The picture-space boxes `(x0, y0, x1, y1)` a mark's diamond and name cover (as
+/// [`draw_marks`] writes them).
+fn mark_boxes(view: &View, m: &Mark) -> [(f64, f64, f64, f64); 2] {
+    let (x, y) = view.px(m.at);
+    let w = 7.5 * m.name.chars().count() as f64;
+    let right = view.left + view.width_px();
+    let label = if x + 8.0 + w > right {
+        (x - 8.0 - w, y - 18.0, x - 8.0, y - 2.0)
+    } else {
+        (x + 8.0, y - 18.0, x + 8.0 + w, y - 2.0)
+    };
+    [(x - 6.0, y - 6.0, x + 6.0, y + 6.0), label]
+}
+
 /// Writes room names centred on their points, in grey (picture coordinates), inside a group
-/// `class="rooms"`.
-pub fn draw_room_names(svg: &mut Svg, view: &View, rooms: &[Mark]) {
+/// `class="rooms"`. A name that would cover a mark of `avoid` (its diamond or its name) moves
+/// down, or else up, by a line at a time (at most three).
+pub fn draw_room_names(svg: &mut Svg, view: &View, rooms: &[Mark], avoid: &[Mark]) {
     if rooms.is_empty() {
         return;
     }
+    let taken: Vec<(f64, f64, f64, f64)> = avoid.iter().flat_map(|m| mark_boxes(view, m)).collect();
+    let clear = |x: f64, y: f64, w: f64| {
+        let b = (x - w / 2.0, y - 9.0, x + w / 2.0, y + 2.0);
+        taken
+            .iter()
+            .all(|t| b.2 < t.0 || t.2 < b.0 || b.3 < t.1 || t.3 < b.1)
+    };
     svg.open_group("class=\"rooms\"");
     for m in rooms {
         let (x, y) = view.px(m.at);
+        let w = 6.2 * m.name.chars().count() as f64;
+        let base = y + 4.0;
+        let y = [0.0, 13.0, -13.0, 26.0, -26.0, 39.0, -39.0]
+            .iter()
+            .map(|dy| base + dy)
+            .find(|&ty| clear(x, ty, w))
+            .unwrap_or(base);
         svg.raw(&format!(
             "<text x=\"{}\" y=\"{}\" font-size=\"11\" font-style=\"italic\" \
              text-anchor=\"middle\" fill=\"#444444\" font-family=\"sans-serif\">{}</text>",
             num(x),
-            num(y + 4.0),
+            num(y),
             crate::svg::escape(&m.name)
         ));
     }
@@ -453,7 +482,7 @@ pub fn rate_heatmap(
     );
     svg.polyline(&corners, &style);
     svg.close_group();
-    draw_room_names(&mut svg, &view, &options.rooms);
+    draw_room_names(&mut svg, &view, &options.rooms, &options.marks);
     draw_marks(&mut svg, &view, &options.marks);
     let n_obs = observed.iter().filter(|&&o| o).count();
     let y = top + view.height_px() + 12.0;
