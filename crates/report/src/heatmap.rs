@@ -113,7 +113,7 @@ pub fn map_png(map: &OccupancyGrid) -> Vec<u8> {
         let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
         enc.set_color(png::ColorType::Grayscale);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::High);
+        enc.set_compression(png::Compression::Fast);
         // Writing to a Vec cannot fail for a well-formed buffer.
         if let Ok(mut writer) = enc.write_header() {
             let _ = writer.write_image_data(&grey);
