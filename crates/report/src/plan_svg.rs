@@ -123,8 +123,46 @@ pub fn plan_picture(
             })
         })
         .collect();
+    // Each label goes to the first of four corners beside its marker that covers no marker
+    // and no label placed before it (else to the first corner).
+    let markers: Vec<(f64, f64, f64, f64)> = plan
+        .actions
+        .places
+        .iter()
+        .map(|p| {
+            let (x, y) = view.px(p.point);
+            (x - 6.0, y - 6.0, x + 6.0, y + 6.0)
+        })
+        .collect();
+    let mut placed: Vec<(f64, f64, f64, f64)> = Vec::new();
+    let overlaps = |a: &(f64, f64, f64, f64), b: &(f64, f64, f64, f64)| {
+        a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+    };
     for (k, place) in plan.actions.places.iter().enumerate() {
         let (x, y) = view.px(place.point);
+        let w = 7.0 * place.id.chars().count() as f64;
+        let corners = [
+            (x + 8.0, y - 8.0, "start"),
+            (x + 8.0, y + 16.0, "start"),
+            (x - 8.0, y - 8.0, "end"),
+            (x - 8.0, y + 16.0, "end"),
+        ];
+        let bbox = |&(tx, ty, anchor): &(f64, f64, &str)| {
+            let x0 = if anchor == "end" { tx - w } else { tx };
+            (x0, ty - 11.0, x0 + w, ty + 2.0)
+        };
+        let (tx, ty, anchor) = corners
+            .iter()
+            .find(|c| {
+                let b = bbox(c);
+                markers
+                    .iter()
+                    .chain(placed.iter())
+                    .all(|m| !overlaps(&b, m))
+            })
+            .copied()
+            .unwrap_or(corners[0]);
+        placed.push(bbox(&(tx, ty, anchor)));
         if k == 0 {
             help_marker(&mut svg, x, y);
         } else if used[k] {
@@ -138,11 +176,11 @@ pub fn plan_picture(
             svg.circle(x, y, 4.0, UNUSED_STYLE);
         }
         svg.raw(&format!(
-            "<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"start\" \
+            "<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"{anchor}\" \
              font-family=\"sans-serif\" fill=\"{}\" stroke=\"white\" stroke-width=\"3\" \
              paint-order=\"stroke\">{}</text>",
-            num(x + 8.0),
-            num(y - 8.0),
+            num(tx),
+            num(ty),
             if k == 0 || used[k] {
                 "black"
             } else {
