@@ -123,46 +123,17 @@ pub fn plan_picture(
             })
         })
         .collect();
-    // Each label goes to the first of four corners beside its marker that covers no marker
-    // and no label placed before it (else to the first corner).
-    let markers: Vec<(f64, f64, f64, f64)> = plan
+    let points: Vec<(f64, f64)> = plan
         .actions
         .places
         .iter()
-        .map(|p| {
-            let (x, y) = view.px(p.point);
-            (x - 6.0, y - 6.0, x + 6.0, y + 6.0)
-        })
+        .map(|p| view.px(p.point))
         .collect();
-    let mut placed: Vec<(f64, f64, f64, f64)> = Vec::new();
-    let overlaps = |a: &(f64, f64, f64, f64), b: &(f64, f64, f64, f64)| {
-        a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
-    };
+    let names: Vec<&str> = plan.actions.places.iter().map(|p| p.id.as_str()).collect();
+    let labels = label_positions(&points, &names);
     for (k, place) in plan.actions.places.iter().enumerate() {
-        let (x, y) = view.px(place.point);
-        let w = 7.0 * place.id.chars().count() as f64;
-        let corners = [
-            (x + 8.0, y - 8.0, "start"),
-            (x + 8.0, y + 16.0, "start"),
-            (x - 8.0, y - 8.0, "end"),
-            (x - 8.0, y + 16.0, "end"),
-        ];
-        let bbox = |&(tx, ty, anchor): &(f64, f64, &str)| {
-            let x0 = if anchor == "end" { tx - w } else { tx };
-            (x0, ty - 11.0, x0 + w, ty + 2.0)
-        };
-        let (tx, ty, anchor) = corners
-            .iter()
-            .find(|c| {
-                let b = bbox(c);
-                markers
-                    .iter()
-                    .chain(placed.iter())
-                    .all(|m| !overlaps(&b, m))
-            })
-            .copied()
-            .unwrap_or(corners[0]);
-        placed.push(bbox(&(tx, ty, anchor)));
+        let (x, y) = points[k];
+        let (tx, ty, anchor) = labels[k];
         if k == 0 {
             help_marker(&mut svg, x, y);
         } else if used[k] {
@@ -288,4 +259,74 @@ fn help_marker(svg: &mut Svg, x: f64, y: f64) {
         12.0,
         "fill=\"black\" stroke=\"white\" stroke-width=\"1.5\"",
     );
+}
+
+/// Where the labels of markers at `points` (picture coordinates, 6 px markers) go: each to the
+/// first of four corners beside its marker whose text box (12 px text, 7 px per character)
+/// covers no marker and no label placed before it, else to the first corner. Returns
+/// `(x, y, text-anchor)` per point.
+fn label_positions(points: &[(f64, f64)], names: &[&str]) -> Vec<(f64, f64, &'static str)> {
+    type Box4 = (f64, f64, f64, f64);
+    let overlaps = |a: &Box4, b: &Box4| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
+    let markers: Vec<Box4> = points
+        .iter()
+        .map(|&(x, y)| (x - 6.0, y - 6.0, x + 6.0, y + 6.0))
+        .collect();
+    let mut placed: Vec<Box4> = Vec::new();
+    let mut out = Vec::with_capacity(points.len());
+    for (&(x, y), name) in points.iter().zip(names) {
+        let w = 7.0 * name.chars().count() as f64;
+        let corners = [
+            (x + 8.0, y - 8.0, "start"),
+            (x + 8.0, y + 16.0, "start"),
+            (x - 8.0, y - 8.0, "end"),
+            (x - 8.0, y + 16.0, "end"),
+        ];
+        let bbox = |&(tx, ty, anchor): &(f64, f64, &str)| {
+            let x0 = if anchor == "end" { tx - w } else { tx };
+            (x0, ty - 11.0, x0 + w, ty + 2.0)
+        };
+        let chosen = corners
+            .iter()
+            .find(|c| {
+                let b = bbox(c);
+                markers.iter().chain(&placed).all(|m| !overlaps(&b, m))
+            })
+            .copied()
+            .unwrap_or(corners[0]);
+        placed.push(bbox(&chosen));
+        out.push(chosen);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::label_positions;
+
+    #[test]
+    fn labels_of_close_markers_do_not_overlap() {
+        // P0 and P6 12 px apart on one row (as on the ATC map), P4 alone far away.
+        let l = label_positions(
+            &[(100.0, 100.0), (112.0, 100.0), (300.0, 50.0)],
+            &["P0", "P6", "P4"],
+        );
+        assert_eq!(l[0], (108.0, 92.0, "start"));
+        // P6's first corner would cover P0's label: the one below it is free.
+        assert_eq!(l[1], (120.0, 116.0, "start"));
+        assert_eq!(l[2], (308.0, 42.0, "start"));
+        // Boxed in on every side, a label keeps the first corner.
+        let ring: Vec<(f64, f64)> = [
+            (0.0, 0.0),
+            (14.0, -8.0),
+            (14.0, 16.0),
+            (-14.0, -8.0),
+            (-14.0, 16.0),
+        ]
+        .iter()
+        .map(|&(dx, dy)| (200.0 + dx, 200.0 + dy))
+        .collect();
+        let l = label_positions(&ring, &["A", "B", "C", "D", "E"]);
+        assert_eq!(l[0], (208.0, 192.0, "start"));
+    }
 }
