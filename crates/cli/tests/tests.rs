@@ -8,6 +8,7 @@ mod demo;
 mod evaluate;
 mod hostile;
 mod import_transform;
+mod imports;
 mod learn_columns;
 mod learn_tz;
 mod map;
