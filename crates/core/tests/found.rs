@@ -125,8 +125,8 @@ fn learning_recovers_known_stayers_and_passers_and_leaves_the_occurrence_layer_a
     for (a, b) in plain
         .alpha_values()
         .iter()
-        .zip(with.alpha_values())
-        .chain(plain.beta_values().iter().zip(with.beta_values()))
+        .zip(with.alpha_values().iter())
+        .chain(plain.beta_values().iter().zip(with.beta_values().iter()))
     {
         assert_eq!(a.to_bits(), b.to_bits());
     }

@@ -200,7 +200,7 @@ pub fn model_json(model: &PeopleModel, meta: &ModelMeta) -> String {
     let g = model.geometry();
     let b = model.bins();
     let p = model.params();
-    let mut s = String::with_capacity(model.alpha_values().len() * 12 + 1024);
+    let mut s = String::with_capacity(model.geometry().len() * model.bins().count() * 12 + 1024);
     s.push_str("{\n  \"schema\": ");
     s.push_str(&serde_json::to_string(MODEL_SCHEMA).unwrap_or_default());
     s.push_str(",\n  \"source\": ");
@@ -676,24 +676,17 @@ fn value_end(b: &[u8], i: usize) -> Option<usize> {
     }
 }
 
-/// The α (`alpha`) or β values of an array of `bins` arrays of `cells` numbers, keeping only
-/// bin `keep` (parsed by serde, as [`parse_model`] does) and `prior` in every other bin, whose
-/// values are checked without being kept: every one a JSON number that is finite and ≥ 0 (α)
-/// or > 0 (β). `None` if anything is otherwise (the full parser then gives the error).
-fn scan_bins(
-    text: &str,
-    alpha: bool,
-    bins: usize,
-    cells: usize,
-    keep: usize,
-    prior: f64,
-) -> Option<Vec<f64>> {
+/// The α (`alpha`) or β values of bin `keep` (parsed by serde, as [`parse_model`] does) from an
+/// array of `bins` arrays of `cells` numbers; every other bin's values are checked without being
+/// kept: each a JSON number that is finite and ≥ 0 (α) or > 0 (β). `None` if anything is
+/// otherwise (the full parser then gives the error).
+fn scan_bins(text: &str, alpha: bool, bins: usize, cells: usize, keep: usize) -> Option<Vec<f64>> {
     let b = text.as_bytes();
     let valid = |v: f64| v.is_finite() && if alpha { v >= 0.0 } else { v > 0.0 };
     if b.first() != Some(&b'[') {
         return None;
     }
-    let mut out = Vec::with_capacity(cells * bins);
+    let mut out = Vec::with_capacity(cells);
     let mut i = skip_ws(b, 1);
     for bin in 0..bins {
         if bin > 0 {
@@ -715,11 +708,8 @@ fn scan_bins(
                 return None;
             }
             out.extend_from_slice(&values);
-        } else {
-            if scan_numbers(inner, alpha)? != cells {
-                return None;
-            }
-            out.resize(out.len() + cells, prior);
+        } else if scan_numbers(inner, alpha)? != cells {
+            return None;
         }
         i = skip_ws(b, close + 1);
     }
@@ -937,12 +927,7 @@ fn build_model(
     let mut arrays = Vec::with_capacity(2);
     for key in ["alpha", "beta"] {
         if let Some(b) = kept {
-            let prior = if key == "alpha" {
-                params.alpha0
-            } else {
-                params.beta0
-            };
-            let flat = scan_bins(get(key)?, key == "alpha", bins.count(), cells, b, prior)
+            let flat = scan_bins(get(key)?, key == "alpha", bins.count(), cells, b)
                 .ok_or_else(|| field_err(key, "not in the fast path's form".to_string()))?;
             arrays.push(flat);
             continue;
@@ -992,8 +977,11 @@ fn build_model(
     }
     let beta = arrays.pop().unwrap_or_default();
     let alpha = arrays.pop().unwrap_or_default();
-    let mut model = PeopleModel::from_parts(geometry, &params, alpha, beta)
-        .map_err(|e| field_err("alpha/beta", e.to_string()))?;
+    let mut model = match kept {
+        Some(b) => PeopleModel::from_one_bin(geometry, &params, b, alpha, beta),
+        None => PeopleModel::from_parts(geometry, &params, alpha, beta),
+    }
+    .map_err(|e| field_err("alpha/beta", e.to_string()))?;
     if let Some(&raw) = top.get("found") {
         if schema.as_str() == Some(MODEL_SCHEMA_V1) {
             return Err(field_err(

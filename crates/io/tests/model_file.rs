@@ -62,7 +62,7 @@ fn round_trip_is_identical() {
     assert_eq!(back, m);
     assert_eq!(back_meta, meta());
     // Bit-identical values and byte-identical files.
-    for (a, b) in m.alpha_values().iter().zip(back.alpha_values()) {
+    for (a, b) in m.alpha_values().iter().zip(back.alpha_values().iter()) {
         assert_eq!(a.to_bits(), b.to_bits());
     }
     let again = dir.path().join("again.json");

@@ -55,6 +55,7 @@ pub use local_time::{LocalClock, LocalLogs, LocalTimeError};
 pub use tracks::{TrackEvent, TrackStats, track_events};
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use thiserror::Error;
 
 use crate::grid::{GridError, GridGeometry, OccupancyGrid, Point};
@@ -412,19 +413,71 @@ pub struct Posterior {
     pub observed: bool,
 }
 
+/// Checks α ≥ 0 and β > 0, both finite, for bin-major values starting at bin `first_bin`.
+fn check_values(
+    alpha: &[f64],
+    beta: &[f64],
+    cells: usize,
+    first_bin: usize,
+) -> Result<(), ModelError> {
+    for (k, (&a, &b)) in alpha.iter().zip(beta).enumerate() {
+        let (bin, cell) = (first_bin + k / cells, k % cells);
+        if !(a.is_finite() && a >= 0.0) {
+            return Err(ModelError::BadValue {
+                what: "alpha",
+                cell,
+                bin,
+                value: a,
+                expected: "a finite number >= 0",
+            });
+        }
+        if !(b.is_finite() && b > 0.0) {
+            return Err(ModelError::BadValue {
+                what: "beta",
+                cell,
+                bin,
+                value: b,
+                expected: "a finite number > 0",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The people occurrence model: a Gamma(α, β) posterior per (cell, time bin).
 ///
 /// α and β are stored bin-major: the values of bin `k` are the contiguous slice
-/// `k·cells .. (k+1)·cells`, cells flat as in [`GridGeometry`] (`j·width + i`).
-#[derive(Debug, Clone, PartialEq)]
+/// `k·cells .. (k+1)·cells`, cells flat as in [`GridGeometry`] (`j·width + i`). A model read for
+/// one bin ([`PeopleModel::from_one_bin`]) stores only that bin and one bin of prior values,
+/// which every other bin reads; it behaves exactly as the full model with every other bin at the
+/// prior (equality included), and becomes full on the first [`PeopleModel::observe`].
+#[derive(Debug, Clone)]
 pub struct PeopleModel {
     geometry: GridGeometry,
     bins: TimeBins,
     params: ModelParams,
     alpha: Vec<f64>,
     beta: Vec<f64>,
+    /// `Some(k)`: only bin `k` is stored (`alpha[..cells]`), followed by the prior
+    /// (`alpha[cells..]`) that every other bin reads.
+    kept: Option<usize>,
     /// The found-person layer, when learned.
     found: Option<FoundLayer>,
+}
+
+impl PartialEq for PeopleModel {
+    fn eq(&self, other: &Self) -> bool {
+        self.geometry == other.geometry
+            && self.bins == other.bins
+            && self.params == other.params
+            && self.found == other.found
+            && if self.kept.is_none() && other.kept.is_none() {
+                self.alpha == other.alpha && self.beta == other.beta
+            } else {
+                self.alpha_values() == other.alpha_values()
+                    && self.beta_values() == other.beta_values()
+            }
+    }
 }
 
 impl PeopleModel {
@@ -444,6 +497,7 @@ impl PeopleModel {
             params: *params,
             alpha: vec![params.alpha0; n],
             beta: vec![params.beta0; n],
+            kept: None,
             found: None,
         })
     }
@@ -519,35 +573,73 @@ impl PeopleModel {
                 });
             }
         }
-        for (k, (&a, &b)) in alpha.iter().zip(&beta).enumerate() {
-            let (bin, cell) = (k / cells, k % cells);
-            if !(a.is_finite() && a >= 0.0) {
-                return Err(ModelError::BadValue {
-                    what: "alpha",
-                    cell,
-                    bin,
-                    value: a,
-                    expected: "a finite number >= 0",
-                });
-            }
-            if !(b.is_finite() && b > 0.0) {
-                return Err(ModelError::BadValue {
-                    what: "beta",
-                    cell,
-                    bin,
-                    value: b,
-                    expected: "a finite number > 0",
-                });
-            }
-        }
+        check_values(&alpha, &beta, cells, 0)?;
         Ok(Self {
             geometry,
             bins,
             params: *params,
             alpha,
             beta,
+            kept: None,
             found: None,
         })
+    }
+
+    /// A model from the α and β of one bin `bin` (flat cell order); every other bin at the prior
+    /// (`params.alpha0`, `params.beta0`). Equal to [`Self::from_parts`] with the prior filled in,
+    /// in a fraction of the memory.
+    ///
+    /// # Errors
+    /// As [`Self::from_parts`]; also a `bin` beyond the parameters' bins.
+    pub fn from_one_bin(
+        geometry: GridGeometry,
+        params: &ModelParams,
+        bin: usize,
+        mut alpha: Vec<f64>,
+        mut beta: Vec<f64>,
+    ) -> Result<Self, ModelError> {
+        params.validate()?;
+        check_cell_size(&geometry, params)?;
+        let bins = params.bins()?;
+        check_model_size(geometry.width(), geometry.height(), bins.count())?;
+        let cells = geometry.len();
+        if bin >= bins.count() {
+            return Err(ModelError::WrongLength {
+                what: "bins",
+                got: bin + 1,
+                expected: bins.count(),
+            });
+        }
+        for (what, v) in [("alpha", &alpha), ("beta", &beta)] {
+            if v.len() != cells {
+                return Err(ModelError::WrongLength {
+                    what,
+                    got: v.len(),
+                    expected: cells,
+                });
+            }
+        }
+        check_values(&alpha, &beta, cells, bin)?;
+        alpha.resize(2 * cells, params.alpha0);
+        beta.resize(2 * cells, params.beta0);
+        Ok(Self {
+            geometry,
+            bins,
+            params: *params,
+            alpha,
+            beta,
+            kept: Some(bin),
+            found: None,
+        })
+    }
+
+    /// Stores every bin (a one-bin model before its first update).
+    fn expand(&mut self) {
+        if self.kept.is_some() {
+            self.alpha = self.alpha_values().into_owned();
+            self.beta = self.beta_values().into_owned();
+            self.kept = None;
+        }
     }
 
     /// The found-person layer, when the model has one.
@@ -624,7 +716,11 @@ impl PeopleModel {
             self.geometry.len(),
             self.bins.count()
         );
-        bin * self.geometry.len() + cell
+        match self.kept {
+            None => bin * self.geometry.len() + cell,
+            Some(k) if k == bin => cell,
+            Some(_) => self.geometry.len() + cell,
+        }
     }
 
     /// α of a (cell, bin).
@@ -702,6 +798,7 @@ impl PeopleModel {
     pub fn observe(&mut self, cell: usize, bin: usize, seconds: f64, events: f64) {
         debug_assert!(seconds.is_finite() && seconds >= 0.0);
         debug_assert!(events.is_finite() && events >= 0.0);
+        self.expand();
         let k = self.at(cell, bin);
         self.beta[k] += seconds;
         self.alpha[k] += events;
@@ -719,14 +816,29 @@ impl PeopleModel {
         &self.beta[self.at(0, bin)..][..n]
     }
 
-    /// All α values, bin-major.
-    pub fn alpha_values(&self) -> &[f64] {
-        &self.alpha
+    /// All α values, bin-major (built for a one-bin model).
+    pub fn alpha_values(&self) -> Cow<'_, [f64]> {
+        self.all_values(&self.alpha)
     }
 
-    /// All β values, bin-major.
-    pub fn beta_values(&self) -> &[f64] {
-        &self.beta
+    /// All β values, bin-major (built for a one-bin model).
+    pub fn beta_values(&self) -> Cow<'_, [f64]> {
+        self.all_values(&self.beta)
+    }
+
+    fn all_values<'s>(&self, stored: &'s [f64]) -> Cow<'s, [f64]> {
+        match self.kept {
+            None => Cow::Borrowed(stored),
+            Some(k) => {
+                let cells = self.geometry.len();
+                let (kept, prior) = stored.split_at(cells);
+                let mut all = Vec::with_capacity(cells * self.bins.count());
+                for b in 0..self.bins.count() {
+                    all.extend_from_slice(if b == k { kept } else { prior });
+                }
+                Cow::Owned(all)
+            }
+        }
     }
 
     /// Number of observed cells in `bin`.
@@ -811,6 +923,77 @@ fn admissible(a: f64, b: f64, max_variance: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A one-bin model is the full model with every other bin at the prior: every accessor,
+    /// the rate fields, equality; its first update makes it full; bad input is named.
+    #[test]
+    fn one_bin_models_equal_the_full_model_with_the_prior_elsewhere() {
+        let params = ModelParams {
+            cell_size: 1.0,
+            bin_length: 3600.0,
+            period: 4.0 * 3600.0,
+            alpha0: 0.7,
+            beta0: 1.3,
+            max_variance: 0.05,
+        };
+        let g = GridGeometry::new(3, 2, 1.0, [0.0, 0.0, 0.0]).unwrap();
+        let cells = g.len();
+        let kept_alpha: Vec<f64> = (0..cells).map(|c| 1.0 + c as f64).collect();
+        let kept_beta: Vec<f64> = (0..cells).map(|c| 10.0 + 3.0 * c as f64).collect();
+        let mut alpha = vec![0.7; 4 * cells];
+        let mut beta = vec![1.3; 4 * cells];
+        alpha[2 * cells..3 * cells].copy_from_slice(&kept_alpha);
+        beta[2 * cells..3 * cells].copy_from_slice(&kept_beta);
+        let full = PeopleModel::from_parts(g, &params, alpha.clone(), beta.clone()).unwrap();
+        let one = PeopleModel::from_one_bin(g, &params, 2, kept_alpha.clone(), kept_beta.clone())
+            .unwrap();
+        assert_eq!(one, full);
+        assert_eq!(one.alpha_values().as_ref(), alpha.as_slice());
+        assert_eq!(one.beta_values().as_ref(), beta.as_slice());
+        for bin in 0..4 {
+            assert_eq!(one.alpha_bin(bin), full.alpha_bin(bin));
+            assert_eq!(one.beta_bin(bin), full.beta_bin(bin));
+            assert_eq!(one.rate_field(bin), full.rate_field(bin));
+            assert_eq!(one.observed_count(bin), full.observed_count(bin));
+            for c in 0..cells {
+                assert_eq!(one.posterior(c, bin), full.posterior(c, bin));
+                assert_eq!(one.admissible_rate(c, bin), full.admissible_rate(c, bin));
+            }
+        }
+        // An update of another bin expands the model first.
+        let (mut a, mut b) = (one.clone(), full.clone());
+        a.observe(4, 1, 60.0, 2.0);
+        b.observe(4, 1, 60.0, 2.0);
+        assert_eq!(a, b);
+        assert_eq!(a.alpha(4, 1), 2.7);
+        assert_ne!(a, one);
+        // Bad input.
+        let bad = PeopleModel::from_one_bin(g, &params, 4, kept_alpha.clone(), kept_beta.clone());
+        assert!(
+            matches!(bad, Err(ModelError::WrongLength { what: "bins", .. })),
+            "{bad:?}"
+        );
+        let bad = PeopleModel::from_one_bin(g, &params, 0, vec![1.0; 5], kept_beta.clone());
+        assert!(
+            matches!(bad, Err(ModelError::WrongLength { what: "alpha", .. })),
+            "{bad:?}"
+        );
+        let mut neg = kept_beta;
+        neg[3] = -1.0;
+        let bad = PeopleModel::from_one_bin(g, &params, 2, kept_alpha, neg);
+        assert!(
+            matches!(
+                bad,
+                Err(ModelError::BadValue {
+                    what: "beta",
+                    cell: 3,
+                    bin: 2,
+                    ..
+                })
+            ),
+            "{bad:?}"
+        );
+    }
 
     #[test]
     fn bins_wrap_midnight_and_negative_times() {
