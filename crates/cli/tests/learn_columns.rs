@@ -152,6 +152,41 @@ fn bad_column_names_name_the_flag() {
 }
 
 #[test]
+fn column_flags_need_their_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, _, tracks) = logs(dir.path());
+    let out = dir.path().join("m.json");
+    let r = run(&[
+        "learn",
+        "--map",
+        &map,
+        "--static",
+        "--tracks",
+        &tracks,
+        "--pose-columns",
+        "yaw=theta",
+        "--out",
+        s(&out),
+    ]);
+    assert_clean_failure(&r, &["--pose-columns", "--poses"]);
+    let r = run(&[
+        "trials",
+        "--map",
+        &map,
+        "--model",
+        s(&out),
+        "--calibration",
+        "--at",
+        "5,5",
+        "--track-columns",
+        "t=stamp",
+        "--out",
+        s(&dir.path().join("tr")),
+    ]);
+    assert_clean_failure(&r, &["--track-columns", "--replay"]);
+}
+
+#[test]
 fn map_from_tracks_reads_renamed_columns() {
     let dir = tempfile::tempdir().unwrap();
     let (_, _, tracks) = logs(dir.path());

@@ -87,6 +87,9 @@ struct Summary<'a> {
 
 /// Runs `learn`.
 pub fn run(a: &LearnArgs) -> Result<()> {
+    if a.pose_columns.is_some() && a.poses.is_none() {
+        bail!("--pose-columns names the columns of --poses, which is not given");
+    }
     let mut config = load_config(a.config.as_deref())?;
     a.settings.set_all(&mut config)?;
     let start_time = a.settings.get("learn", "time_offset");

@@ -351,6 +351,9 @@ pub struct TrialsDone {
 
 /// Runs the trials of `a` and renders their files (writes nothing).
 pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
+    if a.track_columns.is_some() && a.replay.is_none() {
+        bail!("--track-columns names the columns of --replay, which is not given");
+    }
     let mut config = load_config(a.config.as_deref())?;
     a.settings.apply(&mut config, a.config.as_deref())?;
     if a.calibration && config.planner.rates == person_search_core::planner::RatesChoice::Found {
