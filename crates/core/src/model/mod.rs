@@ -413,6 +413,29 @@ pub struct Posterior {
     pub observed: bool,
 }
 
+/// The parameters' time bins, once the parameters, the cell size and the model size are checked.
+fn checked_bins(geometry: &GridGeometry, params: &ModelParams) -> Result<TimeBins, ModelError> {
+    params.validate()?;
+    check_cell_size(geometry, params)?;
+    let bins = params.bins()?;
+    check_model_size(geometry.width(), geometry.height(), bins.count())?;
+    Ok(bins)
+}
+
+/// Checks that α and β hold `n` values each.
+fn check_lengths(alpha: &[f64], beta: &[f64], n: usize) -> Result<(), ModelError> {
+    for (what, v) in [("alpha", alpha), ("beta", beta)] {
+        if v.len() != n {
+            return Err(ModelError::WrongLength {
+                what,
+                got: v.len(),
+                expected: n,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Checks α ≥ 0 and β > 0, both finite, for bin-major values starting at bin `first_bin`.
 fn check_values(
     alpha: &[f64],
@@ -486,10 +509,7 @@ impl PeopleModel {
     /// # Errors
     /// Invalid parameters, or a cell size that differs from the geometry's resolution.
     pub fn new(geometry: GridGeometry, params: &ModelParams) -> Result<Self, ModelError> {
-        params.validate()?;
-        check_cell_size(&geometry, params)?;
-        let bins = params.bins()?;
-        check_model_size(geometry.width(), geometry.height(), bins.count())?;
+        let bins = checked_bins(&geometry, params)?;
         let n = geometry.len() * bins.count();
         Ok(Self {
             geometry,
@@ -558,21 +578,10 @@ impl PeopleModel {
         alpha: Vec<f64>,
         beta: Vec<f64>,
     ) -> Result<Self, ModelError> {
-        params.validate()?;
-        check_cell_size(&geometry, params)?;
-        let bins = params.bins()?;
-        check_model_size(geometry.width(), geometry.height(), bins.count())?;
+        let bins = checked_bins(&geometry, params)?;
         let cells = geometry.len();
         let n = cells * bins.count();
-        for (what, v) in [("alpha", &alpha), ("beta", &beta)] {
-            if v.len() != n {
-                return Err(ModelError::WrongLength {
-                    what,
-                    got: v.len(),
-                    expected: n,
-                });
-            }
-        }
+        check_lengths(&alpha, &beta, n)?;
         check_values(&alpha, &beta, cells, 0)?;
         Ok(Self {
             geometry,
@@ -598,10 +607,7 @@ impl PeopleModel {
         mut alpha: Vec<f64>,
         mut beta: Vec<f64>,
     ) -> Result<Self, ModelError> {
-        params.validate()?;
-        check_cell_size(&geometry, params)?;
-        let bins = params.bins()?;
-        check_model_size(geometry.width(), geometry.height(), bins.count())?;
+        let bins = checked_bins(&geometry, params)?;
         let cells = geometry.len();
         if bin >= bins.count() {
             return Err(ModelError::WrongLength {
@@ -610,15 +616,7 @@ impl PeopleModel {
                 expected: bins.count(),
             });
         }
-        for (what, v) in [("alpha", &alpha), ("beta", &beta)] {
-            if v.len() != cells {
-                return Err(ModelError::WrongLength {
-                    what,
-                    got: v.len(),
-                    expected: cells,
-                });
-            }
-        }
+        check_lengths(&alpha, &beta, cells)?;
         check_values(&alpha, &beta, cells, bin)?;
         alpha.resize(2 * cells, params.alpha0);
         beta.resize(2 * cells, params.beta0);
