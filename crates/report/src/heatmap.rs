@@ -314,13 +314,7 @@ pub fn draw_marks(svg: &mut Svg, view: &View, marks: &[Mark]) {
             num(x - 6.0),
             num(y)
         ));
-        // Names near the right edge are written leftwards, so that they stay in the picture.
-        let right = view.left + view.width_px();
-        let (tx, anchor) = if x + 8.0 + 7.5 * m.name.chars().count() as f64 > right {
-            (x - 8.0, "end")
-        } else {
-            (x + 8.0, "start")
-        };
+        let (tx, anchor) = mark_label(view, m);
         svg.raw(&format!(
             "<text x=\"{}\" y=\"{}\" font-size=\"12\" font-weight=\"bold\" \
              text-anchor=\"{anchor}\" font-family=\"sans-serif\" stroke=\"white\" \
@@ -333,18 +327,33 @@ pub fn draw_marks(svg: &mut Svg, view: &View, marks: &[Mark]) {
     svg.close_group();
 }
 
+/// Width in pixels of a mark's name (12 px bold).
+fn mark_label_width(m: &Mark) -> f64 {
+    7.5 * m.name.chars().count() as f64
+}
+
+/// Where a mark's name starts and its text anchor: right of the diamond, or left of it near the
+/// right edge, so that it stays in the picture.
+fn mark_label(view: &View, m: &Mark) -> (f64, &'static str) {
+    let (x, _) = view.px(m.at);
+    if x + 8.0 + mark_label_width(m) > view.left + view.width_px() {
+        (x - 8.0, "end")
+    } else {
+        (x + 8.0, "start")
+    }
+}
+
 /// The picture-space boxes `(x0, y0, x1, y1)` a mark's diamond and name cover (as
 /// [`draw_marks`] writes them).
 fn mark_boxes(view: &View, m: &Mark) -> [(f64, f64, f64, f64); 2] {
     let (x, y) = view.px(m.at);
-    let w = 7.5 * m.name.chars().count() as f64;
-    let right = view.left + view.width_px();
-    let label = if x + 8.0 + w > right {
-        (x - 8.0 - w, y - 18.0, x - 8.0, y - 2.0)
-    } else {
-        (x + 8.0, y - 18.0, x + 8.0 + w, y - 2.0)
-    };
-    [(x - 6.0, y - 6.0, x + 6.0, y + 6.0), label]
+    let w = mark_label_width(m);
+    let (tx, anchor) = mark_label(view, m);
+    let x0 = if anchor == "end" { tx - w } else { tx };
+    [
+        (x - 6.0, y - 6.0, x + 6.0, y + 6.0),
+        (x0, y - 18.0, x0 + w, y - 2.0),
+    ]
 }
 
 /// Writes room names centred on their points, in grey (picture coordinates), inside a group
