@@ -345,33 +345,25 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
     if a.json {
         crate::out!("{}", json_text(&out)?);
     } else {
-        let rows: Vec<&Query> = out.one.iter().chain(out.bins.iter().flatten()).collect();
-        crate::out!(
-            "{}",
-            query_table(&a.model, p, (i, j), c, &rows, model.found().is_some())
-        );
+        crate::out!("{}", query_table(&a.model, &out, model.found().is_some()));
     }
     Ok(())
 }
 
 /// `model query`'s answer as a table: one row per bin.
-fn query_table(
-    file: &std::path::Path,
-    p: person_search_core::grid::Point,
-    (i, j): (usize, usize),
-    c: person_search_core::grid::Point,
-    rows: &[&Query],
-    found: bool,
-) -> String {
+fn query_table(file: &std::path::Path, out: &QueryOut, found: bool) -> String {
     use std::fmt::Write as _;
+    let c = &out.cell;
     let mut s = format!(
-        "{}: the point ({}, {}) lies in cell ({i}, {j}), centred at ({:.2}, {:.2}) m\n\
+        "{}: the point ({}, {}) lies in cell ({}, {}), centred at ({:.2}, {:.2}) m\n\
          occurrence layer: posterior mean rate (events/s) and its sd, Gamma(α, β), seconds observed\n",
         file.display(),
-        p.x,
-        p.y,
-        c.x,
-        c.y
+        out.x,
+        out.y,
+        c.i,
+        c.j,
+        c.centre[0],
+        c.centre[1]
     );
     if found {
         s.push_str(
@@ -392,7 +384,7 @@ fn query_table(
         );
     }
     s.push('\n');
-    for q in rows {
+    for q in out.one.iter().chain(out.bins.iter().flatten()) {
         let _ = write!(
             s,
             "{:>4} {:>5} {:>11.4e} {:>10.3e} {:>7.2} {:>9.0} {:>9.0} {:>4}",
