@@ -7,7 +7,8 @@
 #   DATA_DIR  the shared real data (default: ../shared/data relative to the repository)
 #
 # Environment: RUNS (runs per strategy and help location, default 40), SEED (default 1),
-# CARGO_TARGET_DIR (as cargo uses it).
+# CARGO_TARGET_DIR (as cargo uses it), HELD_OUT (set to 1: the held-out check described at the
+# end).
 #
 # For each real track dataset,
 #
@@ -46,6 +47,11 @@
 #     Both again over the places whose cell the found layer observed for waiting (the camera
 #     maps of eth and hotel have such places at the edge of the view). Written to
 #     OUT/pooled.json and OUT/pooled.md, and printed.
+#
+# With HELD_OUT=1 the model never sees the people it is judged on: each dataset's tracks are
+# split at the middle of the log, and each half is replayed with a model learned from the other
+# (two folds, pooled as <name>-a: learned on the first half, replayed on the second, and
+# <name>-b the other way round); the map and the help locations are those of the whole log.
 #
 # Runtime: about a minute on 2 cores after the build (4 datasets x 6 places x 8 strategies x 40
 # runs = 7,680 replayed runs).
@@ -121,18 +127,21 @@ for entry in "${DATASETS[@]}"; do
     # 3. The model: one bin over the whole log.
     last=$(tail -n 1 "$T" | cut -d, -f1)
     bin=$(awk -v t="$last" 'BEGIN { b = int(t) + 1; print (b > 86400 ? b : 86400) }')
-    "$BIN" learn --map "$MAP" --tracks "$T" --static --bin-length "$bin" --period "$bin" \
-        --config "$OUT/replay.toml" --out "$D/model.json" > "$D/learn.log"
-    sed 's/^/   /' "$D/learn.log"
-    if ! grep -q 'cells observed for waiting' "$D/learn.log"; then
-        echo "error: $name: the model has no found-person layer ($D/learn.log)" >&2
-        exit 1
-    fi
-    observed=$(sed -n 's/.* \([0-9][0-9]*\) cells observed for waiting.*/\1/p' "$D/learn.log")
-    if [[ ${observed:-0} -eq 0 ]]; then
-        echo "error: $name: no cell of the found-person layer is observed ($D/learn.log)" >&2
-        exit 1
-    fi
+    learn() { # tracks model log
+        "$BIN" learn --map "$MAP" --tracks "$1" --static --bin-length "$bin" --period "$bin" \
+            --config "$OUT/replay.toml" --out "$2" > "$3"
+        sed 's/^/   /' "$3"
+        if ! grep -q 'cells observed for waiting' "$3"; then
+            echo "error: $name: the model has no found-person layer ($3)" >&2
+            exit 1
+        fi
+        observed=$(sed -n 's/.* \([0-9][0-9]*\) cells observed for waiting.*/\1/p' "$3")
+        if [[ ${observed:-0} -eq 0 ]]; then
+            echo "error: $name: no cell of the found-person layer is observed ($3)" >&2
+            exit 1
+        fi
+    }
+    learn "$T" "$D/model.json" "$D/learn.log"
 
     # 4. Tracks on the map, help locations.
     "$PLACES" "$MAP" "$T" --busy 4 --random 2 --min-sep 3 --seed "$SEED" --model "$D/model.json" \
@@ -146,12 +155,29 @@ for entry in "${DATASETS[@]}"; do
     fi
 
     # 5. Replay trials.
-    "$BIN" trials --map "$MAP" --model "$D/model.json" --replay "$T" "${AT[@]}" \
-        --runs "$RUNS" --seed "$SEED" --out "$D/trials" > "$D/trials.log"
-    grep -E '^(calibration|warning)' "$D/trials.log" | sed 's/^/   /' || true
-    cp "$D/places_found.csv" "$D/trials/places_found.csv"
+    if [[ ${HELD_OUT:-} == 1 ]]; then
+        # Split at the middle of the log (the header line is kept in both halves).
+        first=$(sed -n 2p "$T" | cut -d, -f1)
+        mid=$(awk -v a="$first" -v b="$last" 'BEGIN { printf "%.3f", (a + b) / 2 }')
+        awk -F, -v m="$mid" 'NR == 1 || $1 < m' "$T" > "$D/tracks_a.csv"
+        awk -F, -v m="$mid" 'NR == 1 || $1 >= m' "$T" > "$D/tracks_b.csv"
+        for fold in a b; do
+            other=$([[ $fold == a ]] && echo b || echo a)
+            learn "$D/tracks_$fold.csv" "$D/model_$fold.json" "$D/learn_$fold.log"
+            "$BIN" trials --map "$MAP" --model "$D/model_$fold.json" \
+                --replay "$D/tracks_$other.csv" "${AT[@]}" \
+                --runs "$RUNS" --seed "$SEED" --out "$D/trials_$fold" > "$D/trials_$fold.log"
+            grep -E '^(calibration|warning)' "$D/trials_$fold.log" | sed 's/^/   /' || true
+            POOLED+=("$name-$fold=$D/trials_$fold")
+        done
+    else
+        "$BIN" trials --map "$MAP" --model "$D/model.json" --replay "$T" "${AT[@]}" \
+            --runs "$RUNS" --seed "$SEED" --out "$D/trials" > "$D/trials.log"
+        grep -E '^(calibration|warning)' "$D/trials.log" | sed 's/^/   /' || true
+        cp "$D/places_found.csv" "$D/trials/places_found.csv"
+        POOLED+=("$name=$D/trials")
+    fi
     echo "   ($((SECONDS - start)) s)"
-    POOLED+=("$name=$D/trials")
 done
 
 # 6. Pooling.
