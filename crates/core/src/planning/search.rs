@@ -128,6 +128,9 @@ const MOVE_STEPS: [(isize, isize); 8] = [
 /// cells it touched.
 #[derive(Debug, Clone)]
 pub struct AStar {
+    /// The cost so far of every cell, stored complemented (`!g`), so that 0 means unreached:
+    /// a zeroed allocation needs no filling and the operating system maps its pages only when
+    /// a search touches them (a 2800 × 1200 map: 13 MB that most queries barely touch).
     g: Vec<u32>,
     parent: Vec<u32>,
     closed: Vec<bool>,
@@ -139,8 +142,8 @@ impl AStar {
     /// Buffers for a space with `cells` cells.
     pub fn new(cells: usize) -> Self {
         Self {
-            g: vec![UNREACHED; cells],
-            parent: vec![u32::MAX; cells],
+            g: vec![0; cells],
+            parent: vec![0; cells],
             closed: vec![false; cells],
             touched: Vec::new(),
             heap: MonotoneQueue::default(),
@@ -149,8 +152,8 @@ impl AStar {
 
     fn reset(&mut self) {
         for &k in &self.touched {
-            self.g[k] = UNREACHED;
-            self.parent[k] = u32::MAX;
+            self.g[k] = 0;
+            self.parent[k] = 0;
             self.closed[k] = false;
         }
         self.touched.clear();
@@ -178,7 +181,7 @@ impl AStar {
         let table = moves(w);
         let passable = space.passable();
         let goal_xy = (goal % w, goal / w);
-        self.g[start] = 0;
+        self.g[start] = !0;
         self.touched.push(start);
         self.heap.push(octile(w, start, goal), start as u32);
         while let Some((_, k)) = self.heap.pop() {
@@ -190,7 +193,7 @@ impl AStar {
             if k == goal {
                 break;
             }
-            let gk = self.g[k];
+            let gk = !self.g[k];
             // One division per expanded cell: the neighbours' heuristics from its column and
             // row (the same values as `octile`, without a division per neighbour).
             let (ki, kj) = (k % w, k / w);
@@ -209,18 +212,19 @@ impl AStar {
                     continue;
                 }
                 let ng = gk + c;
-                if ng < self.g[n] {
-                    if self.g[n] == UNREACHED {
+                // ng < g[n], complemented (an unreached cell holds !UNREACHED = 0).
+                if !ng > self.g[n] {
+                    if self.g[n] == 0 {
                         self.touched.push(n);
                     }
-                    self.g[n] = ng;
+                    self.g[n] = !ng;
                     self.parent[n] = k as u32;
                     let nxy = (ki.wrapping_add_signed(di), kj.wrapping_add_signed(dj));
                     self.heap.push(ng + octile_xy(nxy, goal_xy), n as u32);
                 }
             }
         }
-        let cost = self.g[goal];
+        let cost = !self.g[goal];
         if cost == UNREACHED {
             return None;
         }
