@@ -310,25 +310,62 @@ fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
 /// Labels the 4-connected regions of passable cells. With the no-corner-cutting rule of the
 /// searches, 8-connected moves connect exactly the 4-connected regions.
 fn label_components(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
-    let mut label = vec![NO_COMPONENT; w * h];
-    let mut next = 0u32;
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !passable[start] || label[start] != NO_COMPONENT {
+    // Two passes (union–find over provisional labels), the same labels as a flood fill that
+    // starts a new region at every unlabelled passable cell in row-major order: regions are
+    // numbered in the order of their first cell. The first cell of a region gets a new
+    // provisional label (its left and upper neighbours are not in the region), the smallest
+    // of its region's, and a union keeps the smaller root; so the roots, in increasing order,
+    // are the regions in the order of their first cells. Provisional labels count from 1 (0:
+    // none), so the array starts zeroed. The outer ring is never passable, so the left and
+    // upper neighbours of a passable cell are in range.
+    let mut label = vec![0u32; w * h];
+    let mut parent: Vec<u32> = vec![0];
+    let root = |parent: &mut [u32], mut a: u32| -> u32 {
+        while parent[a as usize] != a {
+            let up = parent[parent[a as usize] as usize];
+            parent[a as usize] = up;
+            a = up;
+        }
+        a
+    };
+    for k in w..w * h.saturating_sub(1) {
+        if !passable[k] {
             continue;
         }
-        label[start] = next;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            // The outer ring is never passable, so neighbours are in range.
-            for n in [k - 1, k + 1, k - w, k + w] {
-                if passable[n] && label[n] == NO_COMPONENT {
-                    label[n] = next;
-                    stack.push(n);
-                }
+        let (left, up) = (label[k - 1], label[k - w]);
+        label[k] = match (left, up) {
+            (0, 0) => {
+                let l = parent.len() as u32;
+                parent.push(l);
+                l
             }
+            (l, 0) | (0, l) => l,
+            (l, u) => {
+                if l != u {
+                    let (a, b) = (root(&mut parent, l), root(&mut parent, u));
+                    if a != b {
+                        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                        parent[hi as usize] = lo;
+                    }
+                }
+                l
+            }
+        };
+    }
+    // Every label straight to its root (a parent is smaller than its child, so in increasing
+    // order the parent is final first), then the roots numbered in order.
+    let mut final_of = vec![NO_COMPONENT; parent.len()];
+    let mut next = 0u32;
+    for l in 1..parent.len() {
+        let p = parent[parent[l] as usize];
+        parent[l] = p;
+        if p as usize == l {
+            final_of[l] = next;
+            next += 1;
         }
-        next += 1;
+    }
+    for l in &mut label {
+        *l = final_of[parent[*l as usize] as usize];
     }
     label
 }
@@ -337,6 +374,66 @@ fn label_components(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
 mod tests {
     use super::*;
     use crate::grid::squared_distance_transform;
+
+    /// The flood fill [`label_components`] replaced: a new region at every unlabelled
+    /// passable cell in row-major order, 4-connected.
+    fn flood_labels(w: usize, h: usize, passable: &[bool]) -> Vec<u32> {
+        let mut label = vec![NO_COMPONENT; w * h];
+        let mut next = 0u32;
+        let mut stack = Vec::new();
+        for start in 0..w * h {
+            if !passable[start] || label[start] != NO_COMPONENT {
+                continue;
+            }
+            label[start] = next;
+            stack.push(start);
+            while let Some(k) = stack.pop() {
+                for n in [k - 1, k + 1, k - w, k + w] {
+                    if passable[n] && label[n] == NO_COMPONENT {
+                        label[n] = next;
+                        stack.push(n);
+                    }
+                }
+            }
+            next += 1;
+        }
+        label
+    }
+
+    #[test]
+    fn region_labels_are_those_of_a_flood_fill_in_scan_order() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..300 {
+            let (w, h) = (rng.random_range(3..40_usize), rng.random_range(3..40_usize));
+            let density = rng.random_range(0.0..0.8);
+            let mut passable: Vec<bool> = (0..w * h)
+                .map(|_| rng.random_range(0.0..1.0) >= density)
+                .collect();
+            for i in 0..w {
+                passable[i] = false;
+                passable[(h - 1) * w + i] = false;
+            }
+            for j in 0..h {
+                passable[j * w] = false;
+                passable[j * w + w - 1] = false;
+            }
+            assert_eq!(
+                label_components(w, h, &passable),
+                flood_labels(w, h, &passable),
+                "{w}x{h} density {density}"
+            );
+        }
+        // Spirals and combs, where provisional labels merge late.
+        let (w, h) = (9, 7);
+        let comb: Vec<bool> = (0..w * h)
+            .map(|k| {
+                let (i, j) = (k % w, k / w);
+                i > 0 && i < w - 1 && j > 0 && j < h - 1 && (i % 2 == 1 || j == h - 2)
+            })
+            .collect();
+        assert_eq!(label_components(w, h, &comb), flood_labels(w, h, &comb));
+    }
 
     #[test]
     fn inflation_matches_the_distance_transform() {
