@@ -406,60 +406,81 @@ pub fn grid_from_image(meta: &MapMeta, img: &Image) -> Result<OccupancyGrid, Str
     let max = f64::from(img.max_value);
     let mut cells = vec![Occupancy::Unknown; n];
     let mut values = vec![-1i8; n];
+    // What one pixel (its samples) means.
+    let classify = |px: &[u8]| -> (Occupancy, i8) {
+        let colour = &px[..img.colour_channels];
+        let alpha = img.has_alpha.then(|| px[img.colour_channels]);
+        let mut sum: f64 = colour.iter().map(|&c| f64::from(c)).sum();
+        let mut count = colour.len() as f64;
+        if meta.mode == MapMode::Trinary
+            && let Some(a) = alpha
+        {
+            sum += f64::from(a);
+            count += 1.0;
+        }
+        let shade = sum / count / max;
+        let occ = if meta.negate { shade } else { 1.0 - shade };
+        match meta.mode {
+            MapMode::Trinary => threshold(meta, occ),
+            MapMode::Scale => {
+                if alpha.is_some_and(|a| a != 255) {
+                    (Occupancy::Unknown, -1)
+                } else if occ > meta.occupied_thresh {
+                    (Occupancy::Occupied, 100)
+                } else if occ < meta.free_thresh {
+                    (Occupancy::Free, 0)
+                } else {
+                    let v = ((occ - meta.free_thresh) / (meta.occupied_thresh - meta.free_thresh)
+                        * 100.0)
+                        .round_ties_even();
+                    // The value is what map_server publishes; 0 and 100 read as free and
+                    // occupied, anything in between is neither.
+                    let cell = match v as i8 {
+                        0 => Occupancy::Free,
+                        100 => Occupancy::Occupied,
+                        _ => Occupancy::Unknown,
+                    };
+                    (cell, v as i8)
+                }
+            }
+            MapMode::Raw => {
+                let v = (shade * 255.0).round();
+                if (0.0..=100.0).contains(&v) {
+                    let (cell, _) = threshold(meta, v / 100.0);
+                    (cell, v as i8)
+                } else {
+                    (Occupancy::Unknown, -1)
+                }
+            }
+        }
+    };
+    // A grey image without alpha (every map_server PGM) has at most 256 distinct pixels: each
+    // is classified once, by the same function.
+    let table: Option<Vec<(Occupancy, i8)>> =
+        (stride == 1).then(|| (0..=255u8).map(|v| classify(&[v])).collect());
     for row in 0..img.height {
         // Image row 0 is the top; grid row 0 is the bottom.
         let j = img.height - 1 - row;
-        for i in 0..img.width {
-            let px = &img.samples[(row * img.width + i) * stride..][..stride];
-            let colour = &px[..img.colour_channels];
-            let alpha = img.has_alpha.then(|| px[img.colour_channels]);
-            let mut sum: f64 = colour.iter().map(|&c| f64::from(c)).sum();
-            let mut count = colour.len() as f64;
-            if meta.mode == MapMode::Trinary
-                && let Some(a) = alpha
-            {
-                sum += f64::from(a);
-                count += 1.0;
+        let line = &img.samples[row * img.width * stride..][..img.width * stride];
+        let (cells_row, values_row) = (
+            &mut cells[geometry.index(0, j)..][..img.width],
+            &mut values[geometry.index(0, j)..][..img.width],
+        );
+        match &table {
+            Some(t) => {
+                for ((c, v), &px) in cells_row.iter_mut().zip(values_row.iter_mut()).zip(line) {
+                    (*c, *v) = t[usize::from(px)];
+                }
             }
-            let shade = sum / count / max;
-            let occ = if meta.negate { shade } else { 1.0 - shade };
-            let (cell, value) = match meta.mode {
-                MapMode::Trinary => threshold(meta, occ),
-                MapMode::Scale => {
-                    if alpha.is_some_and(|a| a != 255) {
-                        (Occupancy::Unknown, -1)
-                    } else if occ > meta.occupied_thresh {
-                        (Occupancy::Occupied, 100)
-                    } else if occ < meta.free_thresh {
-                        (Occupancy::Free, 0)
-                    } else {
-                        let v = ((occ - meta.free_thresh)
-                            / (meta.occupied_thresh - meta.free_thresh)
-                            * 100.0)
-                            .round_ties_even();
-                        // The value is what map_server publishes; 0 and 100 read as free and
-                        // occupied, anything in between is neither.
-                        let cell = match v as i8 {
-                            0 => Occupancy::Free,
-                            100 => Occupancy::Occupied,
-                            _ => Occupancy::Unknown,
-                        };
-                        (cell, v as i8)
-                    }
+            None => {
+                for ((c, v), px) in cells_row
+                    .iter_mut()
+                    .zip(values_row.iter_mut())
+                    .zip(line.chunks_exact(stride))
+                {
+                    (*c, *v) = classify(px);
                 }
-                MapMode::Raw => {
-                    let v = (shade * 255.0).round();
-                    if (0.0..=100.0).contains(&v) {
-                        let (cell, _) = threshold(meta, v / 100.0);
-                        (cell, v as i8)
-                    } else {
-                        (Occupancy::Unknown, -1)
-                    }
-                }
-            };
-            let k = geometry.index(i, j);
-            cells[k] = cell;
-            values[k] = value;
+            }
         }
     }
     OccupancyGrid::from_parts(geometry, cells, values).map_err(|e| e.to_string())
