@@ -424,7 +424,7 @@ mod tests {
                 "{w}x{h} density {density}"
             );
         }
-        // Spirals and combs, where provisional labels merge late.
+        // A comb: every tooth starts a provisional label, merged only in the last row scanned.
         let (w, h) = (9, 7);
         let comb: Vec<bool> = (0..w * h)
             .map(|k| {
