@@ -243,13 +243,43 @@ fn a_place_that_is_busy_in_bursts_is_predicted_to_be_found_later() {
     assert!(we.dispersion < 0.2, "even: d = {}", we.dispersion);
     assert!(wb.dispersion > 1.0, "bursty: d = {}", wb.dispersion);
     // Both rates are about STAY_RATE (fewer arrivals find the bursty place empty), but waiting
-    // 200 s there finds someone far less often. The truth from a random moment: even,
-    // 1 − (1 − p0)·e^(−197/120) ≈ 0.84; bursty, a third of the moments in a burst (≈ 0.99)
-    // and two thirds in a quiet spell of up to 1200 s (found only if the next burst begins
-    // within 197 s), ≈ 0.45.
+    // 200 s there finds someone far less often. The truth, from every whole second of the
+    // same tracks as the start of a wait: 0.847 even, 0.397 bursty (a third of the moments
+    // lie in a burst; of the rest, only those within 200 s of the next burst find someone).
+    // The layer says 0.816 and 0.399 (without the step to the rate after an empty arrival,
+    // `WaitFound::rate_after_empty`, 0.824 and 0.465: docs/found-model.md, "Assumptions").
     let p = |w: &WaitFound| 1.0 - w.survival(200.0, 3.0);
-    assert!((p(&we) - 0.84).abs() < 0.04, "even: {}", p(&we));
-    assert!((p(&wb) - 0.45).abs() < 0.1, "bursty: {}", p(&wb));
+    let (te, tb) = (
+        found_share(&stayers(11, false), 200.0, 3.0),
+        found_share(&stayers(11, true), 200.0, 3.0),
+    );
+    assert!(
+        (0.8..0.9).contains(&te) && (0.35..0.45).contains(&tb),
+        "{te} {tb}"
+    );
+    assert!((p(&we) - te).abs() < 0.04, "even: {} vs {te}", p(&we));
+    assert!((p(&wb) - tb).abs() < 0.05, "bursty: {} vs {tb}", p(&wb));
+}
+
+/// The share of the whole seconds u of the log (away from its ends) at which a robot starting
+/// to wait at (5.5, 6.5) finds one of `tracks` (stayers within r = 2 m of it throughout their
+/// track) within `by` seconds: someone there for τ between u + τ and u + `by`.
+fn found_share(tracks: &[TrackPoint], by: f64, tau: f64) -> f64 {
+    let mut spans = std::collections::BTreeMap::<u64, (f64, f64)>::new();
+    for p in tracks {
+        assert!(Point::new(p.x, p.y).distance(Point::new(5.5, 6.5)) <= 2.0);
+        let e = spans.entry(p.track).or_insert((p.t, p.t));
+        e.0 = e.0.min(p.t);
+        e.1 = e.1.max(p.t);
+    }
+    let on: Vec<(f64, f64)> = spans.values().map(|&(a, b)| (a + tau, b)).collect();
+    let (lo, hi) = (600.0, SPAN - 600.0);
+    let starts: Vec<f64> = (lo as u64..hi as u64).map(|u| u as f64).collect();
+    let found = starts
+        .iter()
+        .filter(|&&u| on.iter().any(|&(a, b)| a.max(u + tau) <= b.min(u + by)))
+        .count();
+    found as f64 / starts.len() as f64
 }
 
 #[test]
