@@ -481,18 +481,22 @@ pub fn write_model(file: &Path, model: &PeopleModel, meta: &ModelMeta) -> std::i
     write_atomic(file, model_json(model, meta).as_bytes())
 }
 
+/// A model file's text, within the model size limit.
+fn read_model_text(file: &Path) -> Result<String, ModelFileError> {
+    crate::input::read_text_limited(file, crate::input::InputKind::Model).map_err(|cause| {
+        ModelFileError::Io {
+            file: file.to_path_buf(),
+            cause,
+        }
+    })
+}
+
 /// Reads and validates a model file.
 ///
 /// # Errors
 /// [`ModelFileError`] naming the file and field for every malformed input.
 pub fn read_model(file: &Path) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
-    let text =
-        crate::input::read_text_limited(file, crate::input::InputKind::Model).map_err(|cause| {
-            ModelFileError::Io {
-                file: file.to_path_buf(),
-                cause,
-            }
-        })?;
+    let text = read_model_text(file)?;
     parse_model(file, &text)
 }
 
@@ -510,13 +514,7 @@ pub fn read_model_bin(
     file: &Path,
     keep: &dyn Fn(&TimeBins) -> Option<usize>,
 ) -> Result<(PeopleModel, ModelMeta), ModelFileError> {
-    let text =
-        crate::input::read_text_limited(file, crate::input::InputKind::Model).map_err(|cause| {
-            ModelFileError::Io {
-                file: file.to_path_buf(),
-                cause,
-            }
-        })?;
+    let text = read_model_text(file)?;
     parse_model_bin(file, &text, keep)
 }
 
