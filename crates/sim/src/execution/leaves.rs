@@ -337,14 +337,9 @@ impl<R: Robot + ?Sized> TickLeaf<R> for SearchLeaf {
     }
 }
 
-/// The leaf name of a step, as in the exported XML (`W_P2`, `S_P0_P2`).
-pub fn step_name(plan: &Plan, step: Step) -> String {
-    let id = |k: usize| plan.actions.places[k].id.as_str();
-    match step {
-        Step::Wait { place } => format!("W_{}", id(place)),
-        Step::Search { from, to } => format!("S_{}_{}", id(from), id(to)),
-    }
-}
+/// The leaf name of a step (`W_P2`, `S_P0_P2`): the exported XML's own function, so the
+/// simulated leaves and the exported tree's are named alike by construction.
+pub use person_search_io::bt_xml::step_name;
 
 /// The executable tree of a plan, of the same shape as the exported BehaviorTree.CPP XML:
 /// `Sequence(Fallback(steps…), ReturnTo(P0))`. Waits get the plan's timeout T′ and face along
