@@ -165,6 +165,24 @@ fn the_objective_is_the_exact_engines_curve() {
                 plan.strategy,
                 e.expected_time
             );
+            // Back with a helper at all: the same engine's curve on a horizon past the end of
+            // every child's law (each wait at most 2·t_max; the searches and returns here are
+            // far shorter than 4·t_max).
+            let long = TimeGrid::new(6.0 * t_max * specs.len() as f64, p.actions.dt).unwrap();
+            let all = analyze(
+                &routed_flat(&specs, &p.actions).unwrap(),
+                &long,
+                Engine::Schedule,
+            )
+            .unwrap();
+            let eventual = *all.curves.p_success().last().unwrap();
+            assert!(
+                (e.p_eventual - eventual).abs() < 1e-9,
+                "{}: {} vs {eventual}",
+                plan.strategy,
+                e.p_eventual
+            );
+            assert!(e.p_eventual >= e.p_success - 1e-12);
         }
     }
 }
@@ -190,10 +208,18 @@ fn never_worse(case: u64, objective: Objective, budget: usize) {
     assert!(stats.trees_scored <= budget + 7);
     let mut goal = Goal::new(objective, p.deadline, &p.actions);
     if objective == Objective::Time {
-        goal.p_min = value_of(&goal, &plans[0]).p_success;
+        let psbt = value_of(&goal, &plans[0]);
+        goal.p_min = psbt.p_success;
+        goal.eventual_min = psbt.p_eventual;
     }
     let mine = value_of(&goal, opt_plan);
     assert!(goal.feasible(&mine), "case {case}: {mine:?}");
+    if objective == Objective::Time {
+        // Never less often than PSBT, by t_max and at all.
+        let psbt = value_of(&goal, &plans[0]);
+        assert!(mine.p_success >= psbt.p_success - 1e-12, "case {case}");
+        assert!(mine.p_eventual >= psbt.p_eventual - 1e-12, "case {case}");
+    }
     assert!((goal.reported(&mine) - stats.value).abs() < 1e-9);
     for b in &plans[..7] {
         let e = value_of(&goal, b);

@@ -29,7 +29,8 @@ pub fn apply_rates_flag(config: &mut Config, flag: Option<&str>) -> Result<()> {
 #[derive(Debug, Clone, Default, Args)]
 pub struct ObjectiveArgs {
     /// What psbt-opt optimises: time (expected time until back with a helper, with
-    /// p_s,T(t_max) no lower than PSBT's), p-success (p_s,T(t_max)), deadline (p_s,T(D))
+    /// p_s,T(t_max) and the chance of coming back with a helper at all no lower than
+    /// PSBT's), p-success (p_s,T(t_max)), deadline (p_s,T(D))
     /// (overrides `[planner] objective`).
     #[arg(long, value_parser = ["time", "p-success", "deadline"])]
     pub objective: Option<String>,

@@ -17,8 +17,10 @@
 //!   P(t_max) (the paper's); `deadline` P(D); `time` the expected time until back with a
 //!   helper, E = ∫₀^{t_max} (1 − P(t)) dt + (1 − P(t_max))·t_max (a failure by t_max counts as
 //!   2·t_max: the horizon plus a penalty of one more horizon), minimised subject to
-//!   P(t_max) ≥ PSBT's (the `psbt` tree's, exact engine), so PSBT's tree is always a
-//!   feasible start and psbt-opt is never slower than it.
+//!   P(t_max) ≥ PSBT's and P(back with a helper at all) ≥ PSBT's (the `psbt` tree's, exact
+//!   engine; the second over the children's whole laws, not cut at t_max), so PSBT's tree is
+//!   always a feasible start and psbt-opt is never slower than it nor, in the model, less
+//!   often back with a helper.
 //! - **Search.** Exact enumeration with bounds when the trees number at most the budget;
 //!   otherwise first-improvement local search from the best baseline tree (insert, remove,
 //!   replace and swap places, relocate and reverse segments, toggle and resize waits) with
@@ -29,7 +31,8 @@
 //!   pool), it is the result.
 //!
 //! Scoring shares prefixes: a prefix's state is the start-time pmf of the next child on the
-//! grid plus P(t_max), P(D) and Σ_k P(t_k); a child adds its success-and-return kernel to them
+//! grid plus P(t_max), P(D), Σ_k P(t_k), and the probabilities of reaching the next child and
+//! of being back with a helper at all (whenever); a child adds its success-and-return kernel to them
 //! (O(K) each) and convolves the start pmf with its failure pmf, as in
 //! [`super::candidates::ScheduleAnalyser`].
 
@@ -60,7 +63,8 @@ pub const MAX_EXTRA_PLACES: usize = 16;
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
     /// Expected time until back with a helper (failure by t_max counts as 2·t_max), subject to
-    /// p_s,T(t_max) no lower than PSBT's (default).
+    /// p_s,T(t_max) and the probability of coming back with a helper at all no lower than
+    /// PSBT's (default).
     #[default]
     Time,
     /// p_s,T(t_max), the paper's objective.
@@ -125,6 +129,9 @@ pub struct Eval {
     pub p_deadline: f64,
     /// E[time until back with a helper], failure counted as t_max + penalty.
     pub expected_time: f64,
+    /// P(back with a helper at all, whenever): the children's success-and-return
+    /// probabilities over their whole laws, not cut at t_max.
+    pub p_eventual: f64,
 }
 
 /// An objective on the grid of a plan: how trees are compared.
@@ -142,6 +149,9 @@ pub struct Goal {
     pub penalty: f64,
     /// Smallest p_s,T(t_max) accepted (`time`; 0 otherwise).
     pub p_min: f64,
+    /// Smallest probability of coming back with a helper at all accepted (`time`; 0
+    /// otherwise).
+    pub eventual_min: f64,
 }
 
 impl Goal {
@@ -157,6 +167,7 @@ impl Goal {
             dt: params.dt,
             penalty: params.t_max,
             p_min: 0.0,
+            eventual_min: 0.0,
         }
     }
 
@@ -182,9 +193,9 @@ impl Goal {
         }
     }
 
-    /// Whether the tree meets the constraint.
+    /// Whether the tree meets the constraints.
     pub fn feasible(&self, e: &Eval) -> bool {
-        e.p_success >= self.p_min - 1e-12
+        e.p_success >= self.p_min - 1e-12 && e.p_eventual >= self.eventual_min - 1e-12
     }
 
     /// Whether tree `a` (with `la` children) beats tree `b` (with `lb`): feasible first, then a
@@ -207,12 +218,16 @@ impl Goal {
 }
 
 /// A child's analysis on the grid: `h[q]` = P(the child and its return both succeed within q
-/// steps), `hc[q]` = Σ_{r ≤ q} `h[r]`, and the failure pmf.
+/// steps), `hc[q]` = Σ_{r ≤ q} `h[r]`, and the failure pmf; and over the whole laws (not cut
+/// at the horizon) the probabilities that the child and its return succeed, and that the child
+/// fails.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kernel {
     h: Vec<f64>,
     hc: Vec<f64>,
     failure: Vec<f64>,
+    success_all: f64,
+    failure_all: f64,
 }
 
 impl Kernel {
@@ -241,7 +256,15 @@ impl Kernel {
         }
         let mut failure = c.law.failure.clone();
         failure.truncate(k + 1);
-        Self { h, hc, failure }
+        let success_all = c.law.success.iter().sum::<f64>() * c.ret_law.success.iter().sum::<f64>();
+        let failure_all = c.law.failure.iter().sum::<f64>();
+        Self {
+            h,
+            hc,
+            failure,
+            success_all,
+            failure_all,
+        }
     }
 }
 
@@ -252,6 +275,10 @@ pub struct State {
     p: f64,
     pd: f64,
     area: f64,
+    /// P(the next child starts at all, whenever).
+    reach: f64,
+    /// P(back with a helper at all) from the prefix's children.
+    eventual: f64,
 }
 
 impl Goal {
@@ -264,6 +291,8 @@ impl Goal {
             p: 0.0,
             pd: 0.0,
             area: 0.0,
+            reach: 1.0,
+            eventual: 0.0,
         }
     }
 
@@ -296,6 +325,8 @@ impl Goal {
             p,
             pd,
             area,
+            reach: s.reach * kc.failure_all,
+            eventual: s.eventual + s.reach * kc.success_all,
         }
     }
 
@@ -306,6 +337,7 @@ impl Goal {
             p_success: p,
             p_deadline: s.pd.clamp(0.0, 1.0),
             expected_time: self.dt * (self.steps as f64 - s.area) + (1.0 - p) * self.penalty,
+            p_eventual: s.eventual.clamp(0.0, 1.0),
         }
     }
 
@@ -331,7 +363,9 @@ impl Goal {
                 -(self.dt * (k as f64 - s.area - extra) + fail * self.penalty)
             }
         };
-        (best + 1e-12, s.p + mass >= self.p_min - 1e-12)
+        let can =
+            s.p + mass >= self.p_min - 1e-12 && s.eventual + s.reach >= self.eventual_min - 1e-12;
+        (best + 1e-12, can)
     }
 
     /// The objective of a list of children, scored from scratch.
@@ -968,7 +1002,9 @@ pub fn plan(ctx: &HelpContext<'_>, seed: u64, baselines: &[Plan]) -> Result<Plan
     let mut goal = Goal::new(params.objective, params.deadline, &params.actions);
     let eval_of = |g: &Goal, p: &Plan| g.eval_specs(&p.child_specs());
     if goal.objective == Objective::Time {
-        goal.p_min = eval_of(&goal, psbt).p_success;
+        let e = eval_of(&goal, psbt);
+        goal.p_min = e.p_success;
+        goal.eventual_min = e.p_eventual;
     }
     let pool = pool(ctx, seed, baselines)?;
     let pool_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -282,7 +282,8 @@ pub struct PlannerParams {
     pub max_snap: f64,
     /// Place-order solver (default: auto).
     pub tsp: TspMethod,
-    /// What `psbt-opt` optimises (default: `time`, subject to PSBT's p_s,T(t_max)).
+    /// What `psbt-opt` optimises (default: `time`, subject to PSBT's p_s,T(t_max) and its
+    /// probability of coming back with a helper at all).
     pub objective: opt::Objective,
     /// The deadline D of the `deadline` objective, in seconds (default: t_max).
     #[serde(skip_serializing_if = "Option::is_none")]
