@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::Point;
 use crate::model::FoundField;
+use crate::model::found::MAX_SHAPE;
 
 /// What the actions need from a people model: the summed rate (people events per second) of the
 /// admissible cells whose centre lies within `radius` of a point. Unobserved cells count 0.
@@ -265,7 +266,7 @@ impl WaitAction {
     /// before τ; someone already there is found at τ with probability p0; after τ arrivals
     /// come at the posterior predictive of the cell's rate. The timeout T′ is the time by which
     /// someone is found with probability p′ (at least τ + `wait_margin`, at most 2·t_max);
-    /// an unobserved cell expects nobody and waits t_max.
+    /// an unobserved cell expects nobody and waits t_max (at least τ + `wait_margin`).
     pub fn found(
         place: usize,
         at: Point,
@@ -278,7 +279,7 @@ impl WaitAction {
             place,
             at,
             mu_w: 0.0,
-            timeout: params.t_max,
+            timeout: params.t_max.max(tau + params.wait_margin),
             return_distance,
             delay: tau,
             present: 0.0,
@@ -290,7 +291,8 @@ impl WaitAction {
         w.mu_w = f.rate_after_empty();
         w.present = f.present.clamp(0.0, 1.0);
         let shape = f.mixture_shape();
-        w.shape = Some(shape);
+        // A shape beyond any learned one (a huge prior α0 with no spread) is the exponential.
+        w.shape = (shape.is_finite() && shape < MAX_SHAPE).then_some(shape);
         let target = 1.0 - params.confidence;
         let floor = tau + params.wait_margin;
         let cap = (2.0 * params.t_max).max(floor);
@@ -298,9 +300,12 @@ impl WaitAction {
         w.timeout = if rest <= target {
             floor
         } else if w.mu_w > 0.0 {
-            // G(u) = rest⁻¹·target with G(u) = (1 + μu/α)^−α.
+            // G(u) = rest⁻¹·target with G(u) = (1 + μu/α)^−α (e^(−μu) without a shape).
             let y = target / rest;
-            let u = shape / w.mu_w * (y.powf(-1.0 / shape) - 1.0);
+            let u = match w.shape {
+                Some(shape) => shape / w.mu_w * (y.powf(-1.0 / shape) - 1.0),
+                None => -y.ln() / w.mu_w,
+            };
             (tau + u).clamp(floor, cap)
         } else {
             floor
@@ -323,16 +328,25 @@ impl WaitAction {
     }
 
     /// Whether this wait is the paper's (occurrence layer: no delay, no one already there,
-    /// a known rate).
-    fn is_paper(&self) -> bool {
-        self.delay == 0.0 && self.present == 0.0 && self.shape.is_none()
+    /// a known rate, and the paper's timeout T′ = −ln(1 − p′)/μ_w; a `psbt-opt` wait of another
+    /// duration succeeds with 1 − e^(−μ_w·T), not p′).
+    fn is_paper(&self, params: &ActionParams) -> bool {
+        let paper_timeout = if self.mu_w > 0.0 {
+            -(1.0 - params.confidence).ln() / self.mu_w
+        } else {
+            params.t_max
+        };
+        self.delay == 0.0
+            && self.present == 0.0
+            && self.shape.is_none()
+            && (self.timeout - paper_timeout).abs() <= 1e-9 * paper_timeout.max(1.0)
     }
 
     /// The tuple: the paper's (p′, 1 − p′, μ_w, 1/T′) (or (0, 1, –, 1/t_max) when μ_w = 0) on
     /// the occurrence layer; on the found-person layer (p, 1 − p, 1/E[T | found], 1/T′) with
     /// p the probability of finding someone by T′ and the mean taken over the true law.
     pub fn tuple(&self, params: &ActionParams) -> Tuple {
-        if !self.is_paper() {
+        if !self.is_paper(params) {
             return self.tuple_of_law(&self.law(params), params);
         }
         self.paper_tuple(params)
@@ -341,7 +355,7 @@ impl WaitAction {
     /// The tuple and the true law, the law computed once.
     pub fn tuple_and_law(&self, params: &ActionParams) -> (Tuple, StepLaw) {
         let law = self.law(params);
-        let tuple = if self.is_paper() {
+        let tuple = if self.is_paper(params) {
             self.paper_tuple(params)
         } else {
             self.tuple_of_law(&law, params)
@@ -396,10 +410,31 @@ impl WaitAction {
 
     /// True law: [`Self::survival`] until T′ (hazard μ_w on the occurrence layer), failure
     /// exactly at T′ (reported in the step containing T′). Total mass 1.
+    ///
+    /// A wait longer than [`LAW_HORIZONS`] × t_max (the paper's T′ = ln 10/μ_w of a nearly
+    /// empty cell can be years) keeps its masses but not their times beyond that horizon: what
+    /// remains of its success and its failure are reported together in the step after it.
+    /// Nothing is analysed that far (the engines stop at t_max, `psbt-opt` at t_max and, for
+    /// coming back at all, uses only the totals), and the law stays a few thousand steps
+    /// instead of ⌈T′/Δt⌉.
     pub fn law(&self, params: &ActionParams) -> StepLaw {
         let dt = params.dt;
         // The step in which T′ falls: (t_{D−1}, t_D].
-        let d_end = (self.timeout / dt - 1e-12).ceil().max(1.0) as usize;
+        let d_end = (self.timeout / dt - 1e-12).ceil().max(1.0);
+        let horizon = (LAW_HORIZONS * params.t_max / dt).ceil().max(1.0);
+        if d_end > horizon + 1.0 {
+            let h = horizon as usize;
+            let mut success = vec![0.0; h + 2];
+            let mut failure = vec![0.0; h + 2];
+            for (d, s) in success.iter_mut().enumerate().take(h + 1).skip(1) {
+                *s = self.survival((d - 1) as f64 * dt) - self.survival(d as f64 * dt);
+            }
+            let end = self.survival(self.timeout);
+            success[h + 1] = (self.survival(h as f64 * dt) - end).max(0.0);
+            failure[h + 1] = end;
+            return StepLaw { success, failure };
+        }
+        let d_end = d_end as usize;
         let mut success = vec![0.0; d_end + 1];
         let mut failure = vec![0.0; d_end + 1];
         for (d, s) in success.iter_mut().enumerate().skip(1) {
@@ -411,6 +446,21 @@ impl WaitAction {
         StepLaw { success, failure }
     }
 }
+
+/// The cumulative hazard −ln E[e^(−ZΛ)] = ln(1 + dΛ)/d of a stretch with hazard Λ under a
+/// Gamma time factor Z of mean 1 and variance d > 0; by its series where 1 + dΛ would round
+/// dΛ away (a tiny d would otherwise give 0).
+fn factor_hazard(l: f64, d: f64) -> f64 {
+    let x = d * l;
+    if x < 1e-6 {
+        l * (1.0 - x * (0.5 - x / 3.0))
+    } else {
+        (1.0 + x).ln() / d
+    }
+}
+
+/// How many horizons t_max a wait's law keeps its times for ([`WaitAction::law`]).
+pub const LAW_HORIZONS: f64 = 8.0;
 
 /// Seconds of driving over which a search's found hazards share one time factor (about 10 m
 /// at v̄ = 0.5 m/s): the busy times of places farther apart are taken as independent.
@@ -500,7 +550,7 @@ impl SearchAction {
         let disp = field.search_dispersion();
         if disp > 0.0 {
             let span = (TIME_FACTOR_SPAN / dt).round().max(1.0) as usize;
-            let surv = |l: f64| (1.0 + disp * l).ln() / disp;
+            let surv = |l: f64| factor_hazard(l, disp);
             for stretch in rates.chunks_mut(span) {
                 let mut lambda = 0.0;
                 for r in stretch {
@@ -773,6 +823,57 @@ mod tests {
         assert!((law.p_success() - 0.9).abs() < 1e-12);
         assert!((law.failure[116] - 0.1).abs() < 1e-12);
         assert!(law.truncated() < 1e-12);
+    }
+
+    #[test]
+    fn a_nearly_empty_cell_has_a_short_law_with_the_same_masses() {
+        // μ_w = 1e-9/s: T′ = 2.3e9 s, which as ⌈T′/Δt⌉ steps would be two 18 GB vectors.
+        let p = ActionParams::default();
+        let w = WaitAction::new(0, Point::default(), &Const(1e-9), &p, 0.0);
+        assert!(w.timeout > 2e9);
+        let law = w.law(&p);
+        let k = (LAW_HORIZONS * p.t_max / p.dt).ceil() as usize;
+        assert_eq!(law.success.len(), k + 2);
+        assert!((law.p_success() - 0.9).abs() < 1e-12);
+        assert!((law.failure[k + 1] - 0.1).abs() < 1e-12);
+        assert!(
+            (law.success.iter().sum::<f64>() + law.failure.iter().sum::<f64>() - 1.0).abs() < 1e-12
+        );
+        // The steps it keeps are exact: 1 − e^(−μ_w·t) by t.
+        let by_100: f64 = law.success[..=100].iter().sum();
+        assert!((by_100 - (1.0 - (-1e-7f64).exp())).abs() < 1e-15);
+        // Its tuple stays the paper's.
+        assert_eq!(w.tuple(&p).p_success, 0.9);
+    }
+
+    #[test]
+    fn the_time_factor_hazard_is_accurate_for_any_spread() {
+        for l in [1e-6, 1e-3, 0.5, 7.0] {
+            // No spread in the limit: the hazard itself.
+            assert!((factor_hazard(l, 1e-17) - l).abs() <= 1e-15 * l, "{l}");
+            // Both sides of the switch to the series agree with ln_1p.
+            for d in [1e-9, 1e-6 / l, 0.3, 4.0] {
+                let want = (d * l).ln_1p() / d;
+                assert!((factor_hazard(l, d) - want).abs() <= 1e-9 * want, "{l} {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_wait_of_another_duration_has_its_own_success_probability() {
+        // psbt-opt's half and double waits on the occurrence layer succeed with 1 − e^(−μ_w T),
+        // not p′ (the paper's tuple holds for T′ only).
+        let p = ActionParams::default();
+        let w = WaitAction::new(0, Point::default(), &Const(0.02), &p, 0.0);
+        for (m, want) in [(0.5, 1.0 - 0.1f64.sqrt()), (1.0, 0.9), (2.0, 0.99)] {
+            let v = WaitAction {
+                timeout: w.timeout * m,
+                ..w.clone()
+            };
+            let t = v.tuple(&p);
+            assert!((t.p_success - want).abs() < 1e-9, "{m}: {}", t.p_success);
+            assert!((t.nu.unwrap() - 1.0 / v.timeout).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -292,14 +292,23 @@ fn found_learning_is_deterministic() {
 #[test]
 fn no_wait_timeout_is_below_the_confirmation_time() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let p = ActionParams::default();
     let g = GridGeometry::new(1, 1, 1.0, [0.0; 3]).unwrap();
     for case in 0..400 {
+        // A horizon shorter than τ too, and cells seen too briefly to be observed (which wait
+        // t_max, but never less than τ + wait_margin).
+        let p = ActionParams {
+            t_max: if case % 5 == 4 { 2.0 } else { 200.0 },
+            ..ActionParams::default()
+        };
         let fp = FoundParams {
             confirm_time: 0.5 + 5.0 * rng.random::<f64>(),
             ..FoundParams::default()
         };
-        let exposure = 60.0 + 1e4 * rng.random::<f64>();
+        let exposure = if case % 7 == 6 {
+            59.0 * rng.random::<f64>()
+        } else {
+            60.0 + 1e4 * rng.random::<f64>()
+        };
         let counts = FoundCounts {
             wait_n: (rng.random::<f64>() * 2000.0).floor(),
             wait_present: exposure * rng.random::<f64>().powi(3),

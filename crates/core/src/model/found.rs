@@ -756,6 +756,11 @@ impl FoundLayer {
     }
 }
 
+/// Largest mixture shape treated as such: beyond it (only a huge prior shape α0 with no time
+/// spread gets there) the predictive law is the exponential, whose limit it is, and
+/// (1 + x/a)^(−a) would round to 1.
+pub const MAX_SHAPE: f64 = 1e12;
+
 /// Seconds over which [`WaitFound::score`] averages the chance of finding someone: a minute.
 pub const SCORE_HORIZON: f64 = 60.0;
 
@@ -803,6 +808,10 @@ impl WaitFound {
     /// and empty at others.
     pub fn rate_after_empty(&self) -> f64 {
         let a = self.mixture_shape();
+        if !(a.is_finite() && a < MAX_SHAPE) {
+            // No spread at all (a huge prior shape): nothing to learn from an empty place.
+            return self.rate();
+        }
         let rest = (1.0 - self.present).clamp(0.0, 1.0);
         if rest <= 0.0 {
             return 0.0;
@@ -819,7 +828,13 @@ impl WaitFound {
             return 1.0;
         }
         let a = self.mixture_shape();
-        (1.0 - self.present) * (1.0 + self.rate_after_empty() * (t - tau) / a).powf(-a)
+        let x = self.rate_after_empty() * (t - tau);
+        let g = if a.is_finite() && a < MAX_SHAPE {
+            (1.0 + x / a).powf(-a)
+        } else {
+            (-x).exp()
+        };
+        (1.0 - self.present) * g
     }
 
     /// The planner's ranking value of the cell: the constant rate that finds someone with the
@@ -999,6 +1014,24 @@ mod tests {
         assert_eq!(empty.rate_after_empty(), empty.rate());
         let score = w.score(3.0);
         assert!((score - (-(w.survival(63.0, 3.0)).ln() / 63.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_rate_known_exactly_gives_the_exponential_not_nan() {
+        // A huge prior shape and no time spread: (1 + 1/α)(1 + d) − 1 rounds to 0 and the
+        // mixture's shape to infinity; the law is the exponential, its limit.
+        let w = WaitFound {
+            alpha: 1e17,
+            beta: 1e19,
+            present: 0.2,
+            dispersion: 0.0,
+            exposure: 100.0,
+            observed: true,
+        };
+        assert!(w.mixture_shape() > MAX_SHAPE);
+        assert_eq!(w.rate_after_empty(), w.rate());
+        let s = w.survival(103.0, 3.0);
+        assert!((s - 0.8 * (-0.01f64 * 100.0).exp()).abs() < 1e-12, "{s}");
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! - **Trees.** An optional wait at the help location, then a sequence of distinct places, each
 //!   reached by a search from the previous one and waited at or passed; a wait's timeout is one
 //!   of the ladder T′ × [`WAIT_LADDER`] (clamped to at least τ + `wait_margin` on the
-//!   found-person layer, `docs/found-model.md`, and at most 2·t_max). Every tree of
+//!   found-person layer, `docs/found-model.md`, and at most 2·t_max or T′ if longer; levels
+//!   that coincide are tried once). Every tree of
 //!   PSBT's 2·3ⁿ − 1 candidates, and every baseline's tree, has this form.
 //! - **Places.** P0 and PSBT's n roulette places (so PSBT's, PSBT-exact's and NW's trees are
 //!   the same trees here), GM's and GC's places, then in turn local maxima of the rate field,
@@ -378,6 +379,17 @@ impl Goal {
     }
 }
 
+/// The levels of a ladder of timeouts that `psbt-opt` tries: [`BASE_LEVEL`] and every level
+/// whose timeout differs from it and from every lower level's.
+fn distinct_levels(l: &[f64]) -> Vec<u8> {
+    let base = BASE_LEVEL as usize;
+    let same = |i: usize, j: usize| (l[i] - l[j]).abs() < 1e-9;
+    (0..l.len())
+        .filter(|&i| i == base || !(same(i, base) || (0..i).any(|j| same(i, j))))
+        .map(|i| i as u8)
+        .collect()
+}
+
 /// A child of a candidate: a search between two pool places or a wait at a ladder level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Child {
@@ -470,7 +482,7 @@ impl<'a> Space<'a> {
                 } else {
                     p.dt
                 };
-                let cap = (2.0 * p.t_max).max(w.timeout);
+                let cap = (2.0 * p.t_max).max(w.timeout).max(floor);
                 WAIT_LADDER
                     .iter()
                     .map(|&m| {
@@ -498,13 +510,10 @@ impl<'a> Space<'a> {
         self.actions.places.len()
     }
 
-    /// Wait levels at a place whose timeouts differ from every lower level's.
+    /// Wait levels at a place: its own T′ ([`BASE_LEVEL`]) and those whose timeouts differ
+    /// from it and from every lower level's (0.5·T′ clamped up to T′ is T′ again).
     pub fn levels(&self, place: usize) -> Vec<u8> {
-        let l = &self.ladders[place];
-        (0..l.len())
-            .filter(|&i| i == BASE_LEVEL as usize || !(0..i).any(|j| (l[j] - l[i]).abs() < 1e-9))
-            .map(|i| i as u8)
-            .collect()
+        distinct_levels(&self.ladders[place])
     }
 
     /// The wait at `place` with level `level`.
@@ -690,7 +699,10 @@ impl<'a> Space<'a> {
         if !can_be_feasible {
             return self.goal.feasible(be);
         }
-        self.goal.feasible(be) && ub < self.goal.value(be)
+        // The tolerance of `Goal::better`: a tree within it of the best but with fewer children
+        // would beat it, so its subtree is kept.
+        let v = self.goal.value(be);
+        self.goal.feasible(be) && ub < v - 1e-12 * v.abs().max(1.0)
     }
 
     fn dfs(&mut self, cand: &mut Cand, s: &State, best: &mut Option<(Cand, Eval, usize)>) {
@@ -1131,4 +1143,27 @@ pub fn plan(ctx: &HelpContext<'_>, seed: u64, baselines: &[Plan]) -> Result<Plan
         + own(Strategy::W)
         + search_ms;
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coinciding_wait_levels_are_tried_once() {
+        // All four distinct.
+        assert_eq!(
+            distinct_levels(&[50.0, 100.0, 200.0, 400.0]),
+            vec![0, 1, 2, 3]
+        );
+        // 0.5·T′ clamped up to T′ = τ + wait_margin (a busy place on the found layer): the
+        // base level only, not a copy of it at level 0.
+        assert_eq!(distinct_levels(&[4.0, 4.0, 8.0, 16.0]), vec![1, 2, 3]);
+        // 2·T′ and 4·T′ both at the cap 2·t_max.
+        assert_eq!(
+            distinct_levels(&[150.0, 300.0, 400.0, 400.0]),
+            vec![0, 1, 2]
+        );
+        assert_eq!(distinct_levels(&[400.0; 4]), vec![1]);
+    }
 }
