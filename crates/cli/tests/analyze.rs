@@ -178,7 +178,11 @@ fn analyze_bad_flags_and_inputs() {
         ),
         (
             &["--engine", "montecarlo", "--runs", "0"],
-            &["--runs 0 is invalid"],
+            &["--runs 0", "expected 1 to 100000000 Monte Carlo runs"],
+        ),
+        (
+            &["--engine", "montecarlo", "--runs", "1000000000000"],
+            &["--runs 1000000000000", "expected 1 to 100000000"],
         ),
         (&["--engine", "magic"], &["invalid value 'magic'"]),
     ];

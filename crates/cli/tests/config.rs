@@ -298,6 +298,16 @@ fn config_flags_reach_the_commands_and_bad_values_name_the_flag() {
     for (args, parts) in [
         (&["--t-max", "-5"][..], &["--t-max -5", "t_max"][..]),
         (&["--speed", "x"], &["--speed x", "not a number"]),
+        (&["--speed", "1e9"], &["--speed 1e9", "0.001 to 20 m/s"]),
+        (&["--l-fail", "0.01"], &["--l-fail 0.01", "at least 0.1 m"]),
+        (
+            &["--wait-margin", "1e9"],
+            &["--wait-margin 1e9", "[0, t_max"],
+        ),
+        (
+            &["--objective", "deadline", "--deadline", "0.3"],
+            &["--deadline 0.3", "[dt = 1, t_max"],
+        ),
         (&["--places", "2.5"], &["--places 2.5", "whole number"]),
         (&["--frame-id", "a;b"], &["--frame-id a;b", "frame_id"]),
         (&["--tsp", "best"], &["--tsp", "exact"]),

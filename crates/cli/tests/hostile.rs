@@ -673,7 +673,7 @@ fn hostile_found_cases_fail_cleanly() {
         ),
         (
             trials(mo, tru, &["--dwell=-1"]),
-            vec!["--dwell -1", "positive"],
+            vec!["--dwell -1", "expected seconds in (0, 86400]"],
         ),
         (
             trials(hd, tru, &[]),

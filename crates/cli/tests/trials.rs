@@ -583,6 +583,18 @@ fn trials_refuse_bad_input_without_writing_anything() {
     let strict = tmp.path().join("strict.toml");
     std::fs::write(&strict, "[planner]\nmax_snap = 0.0\n").unwrap();
     let missing = tmp.path().join("missing.yaml");
+    // The model with every rate a million times higher (α × 10¹², β × 10⁶: the same variance,
+    // so the same cells observed), as --truth: too many people to simulate.
+    let crowd = tmp.path().join("crowd.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    for (key, factor) in [("alpha", 1e12), ("beta", 1e6)] {
+        for bin in v[key].as_array_mut().unwrap() {
+            for a in bin.as_array_mut().unwrap() {
+                *a = serde_json::json!(a.as_f64().unwrap() * factor);
+            }
+        }
+    }
+    std::fs::write(&crowd, serde_json::to_string(&v).unwrap()).unwrap();
     let base = |extra: &[&str]| -> Vec<String> {
         let mut v: Vec<String> = ["trials", "--out", s(&out)]
             .iter()
@@ -822,6 +834,85 @@ fn trials_refuse_bad_input_without_writing_anything() {
                 "50,soon",
             ]),
             vec!["--checkpoints 50,soon", "\"soon\" is not a number"],
+        ),
+        (
+            base(&[
+                "--map", m, "--model", md, "--truth", md, "--at", "3,3", "--dwell", "1e12",
+            ]),
+            vec!["--dwell 1000000000000", "(0, 86400]"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--truth",
+                s(&crowd),
+                "--at",
+                "3,3",
+            ]),
+            vec![
+                "crowd.json",
+                "as --truth its busiest time bin",
+                "at most 1000 per second",
+            ],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--hours",
+                "8-9",
+            ]),
+            vec!["--hours \"8-9\"", "HH:MM-HH:MM"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--speed",
+                "1e5",
+            ]),
+            vec!["--speed", "expected at most 20 m/s"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--planner-speed",
+                "1e9",
+            ]),
+            vec!["--planner-speed", "0.001 to 20 m/s"],
+        ),
+        (
+            base(&[
+                "--map",
+                m,
+                "--model",
+                md,
+                "--calibration",
+                "--at",
+                "3,3",
+                "--wait-margin",
+                "1e9",
+            ]),
+            vec!["--wait-margin", "[0, t_max"],
         ),
     ];
     for (args, parts) in &cases {

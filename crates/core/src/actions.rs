@@ -89,6 +89,11 @@ pub const MAX_STEPS: usize = 1_000_000;
 
 /// The slowest accepted robot speed v̄, in m/s.
 pub const MIN_SPEED: f64 = 1e-3;
+/// The fastest accepted robot speed v̄, in m/s (a service robot drives at most a few m/s; far
+/// beyond, the navigation hazard v̄/l_fail makes the chains' uniformization rates explode).
+pub const MAX_SPEED: f64 = 20.0;
+/// The shortest accepted mean distance between navigation failures l_fail, in metres.
+pub const MIN_L_FAIL: f64 = 0.1;
 
 /// The shortest accepted distance per time step v̄·Δt, in metres: bounds the samples of a path
 /// (length / (v̄·Δt)).
@@ -112,10 +117,13 @@ impl ActionParams {
         pos("l_fail", self.l_fail)?;
         pos("speed", self.speed)?;
         pos("t_max", self.t_max)?;
-        if !(self.wait_margin.is_finite() && self.wait_margin >= 0.0) {
+        if !(self.wait_margin.is_finite()
+            && self.wait_margin >= 0.0
+            && self.wait_margin <= self.t_max)
+        {
             return Err(format!(
-                "wait_margin = {:?} (expected a number of seconds >= 0)",
-                self.wait_margin
+                "wait_margin = {:?} (expected seconds in [0, t_max = {:?}])",
+                self.wait_margin, self.t_max
             ));
         }
         let min_conf = 1.0 - (-1.0f64).exp();
@@ -125,10 +133,16 @@ impl ActionParams {
                 self.confidence
             ));
         }
-        if self.speed < MIN_SPEED {
+        if !(MIN_SPEED..=MAX_SPEED).contains(&self.speed) {
             return Err(format!(
-                "speed = {:?} (expected at least {MIN_SPEED} m/s)",
+                "speed = {:?} (expected {MIN_SPEED} to {MAX_SPEED} m/s)",
                 self.speed
+            ));
+        }
+        if self.l_fail < MIN_L_FAIL {
+            return Err(format!(
+                "l_fail = {:?} (expected at least {MIN_L_FAIL} m)",
+                self.l_fail
             ));
         }
         let k = self.t_max / self.dt;

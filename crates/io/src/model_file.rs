@@ -227,6 +227,7 @@ pub fn model_json(model: &PeopleModel, meta: &ModelMeta) -> String {
     s.push_str(", \"beta\": ");
     push_number(&mut s, p.beta0);
     s.push_str("},\n  \"max_variance\": ");
+    // Infinity (every cell admitted) is written as null, which reads back as infinity.
     push_number(&mut s, p.max_variance);
     s.push_str(",\n  \"learning\": ");
     match &meta.learning {
@@ -863,7 +864,14 @@ fn build_model(
         &field_err,
     )?;
     let prior: RawPrior = parse(get("prior")?, "prior", "{alpha, beta}", &field_err)?;
-    let max_variance: f64 = parse(get("max_variance")?, "max_variance", "a number", &field_err)?;
+    // `null` is infinity (every cell admitted), which JSON cannot write as a number.
+    let max_variance: Option<f64> = parse(
+        get("max_variance")?,
+        "max_variance",
+        "a number or null (infinity)",
+        &field_err,
+    )?;
+    let max_variance = max_variance.unwrap_or(f64::INFINITY);
     let learning: Option<LearnParams> = match top.get("learning") {
         Some(&raw) => parse(
             raw,

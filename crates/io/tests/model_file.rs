@@ -75,6 +75,30 @@ fn round_trip_is_identical() {
 }
 
 #[test]
+fn an_infinite_variance_threshold_round_trips_as_null() {
+    // `learn --max-variance inf` (every cell admitted): JSON has no infinity, so it is written
+    // as null and read back as infinity, by both readers.
+    let g = GridGeometry::new(3, 2, 1.0, [0.0, 0.0, 0.0]).unwrap();
+    let params = ModelParams {
+        bin_length: 43_200.0,
+        max_variance: f64::INFINITY,
+        ..ModelParams::default()
+    };
+    let mut m = PeopleModel::new(g, &params).unwrap();
+    m.observe(1, 1, 99.0, 3.0);
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("model.json");
+    write_model(&f, &m, &meta()).unwrap();
+    let text = std::fs::read_to_string(&f).unwrap();
+    assert!(text.contains("\"max_variance\": null"), "{text}");
+    let (back, _) = read_model(&f).unwrap();
+    assert_eq!(back.params().max_variance, f64::INFINITY);
+    assert_eq!(back, m);
+    let (one, _) = person_search_io::model_file::read_model_bin(&f, &|_| Some(1)).unwrap();
+    assert_eq!(one.params().max_variance, f64::INFINITY);
+}
+
+#[test]
 fn the_text_is_the_documented_format() {
     let g = GridGeometry::new(2, 1, 1.0, [0.0, 0.0, 0.0]).unwrap();
     let params = ModelParams {

@@ -188,8 +188,11 @@ fn check_flags(a: &AnalyzeArgs) -> Result<(TimeGrid, Engine)> {
         EngineArg::DtmcExact => Engine::DtmcExact,
         EngineArg::Schedule => Engine::Schedule,
         EngineArg::Montecarlo => {
-            if a.runs == 0 {
-                bail!("--runs 0 is invalid (expected at least 1 Monte Carlo run)");
+            if a.runs == 0 || a.runs > 100_000_000 {
+                bail!(
+                    "--runs {}: expected 1 to 100000000 Monte Carlo runs",
+                    a.runs
+                );
             }
             Engine::MonteCarlo(MonteCarloOptions {
                 runs: a.runs,

@@ -312,6 +312,12 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             stats.outside_points, stats.tracks.points
         );
     }
+    if stats.cell_seconds <= 0.0 {
+        eprintln!(
+            "warning: no cell was observed (0 cell-seconds): the model is the prior everywhere \
+             (are the poses on the map, and do they span more than one --step?)"
+        );
+    }
     Ok(())
 }
 

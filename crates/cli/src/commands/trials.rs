@@ -26,6 +26,11 @@ use person_search_sim::files::trials_file::{
     TrialsMeta, calibration_json, calibration_md, method_name, runs_csv, start_times_text,
     table_json, table_md,
 };
+
+/// Most people per second a model given as `--truth` may bring in its busiest time bin.
+const MAX_MODEL_PEOPLE_RATE: f64 = 1000.0;
+/// Most people a model given as `--truth` may have in the world at once (rate × dwell).
+const MAX_MODEL_PEOPLE_PRESENT: f64 = 100_000.0;
 use person_search_sim::files::world::{parse_truth, read_places};
 use person_search_sim::world::{TRUTH_SCHEMA, TruthSampler};
 
@@ -204,10 +209,19 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
             }
             Some(s) if is_model_schema(s) => {
                 let (model, _) = parse_model(path, &text)?;
-                Ok((
-                    People::Model(ModelPeople::new(&model, a.dwell, Some(sim.free_cells()))),
-                    warnings,
-                ))
+                let people = ModelPeople::new(&model, a.dwell, Some(sim.free_cells()));
+                let rate = people.busiest_rate();
+                if !(rate <= MAX_MODEL_PEOPLE_RATE && rate * a.dwell <= MAX_MODEL_PEOPLE_PRESENT) {
+                    bail!(
+                        "{}: as --truth its busiest time bin brings {rate:.4e} people per second, \
+                         {:.4e} at once with --dwell {} (expected at most \
+                         {MAX_MODEL_PEOPLE_RATE} per second and {MAX_MODEL_PEOPLE_PRESENT} at once)",
+                        path.display(),
+                        rate * a.dwell,
+                        a.dwell
+                    );
+                }
+                Ok((People::Model(people), warnings))
             }
             _ => bail!(
                 "{}: --truth expects the truth.json of `world demo` (schema {TRUTH_SCHEMA:?}) or \
@@ -325,6 +339,10 @@ fn parse_hours(text: &str) -> Result<(f64, f64)> {
     let Some((a, b)) = text.split_once('-') else {
         bail!("--hours {text:?}: expected HH:MM-HH:MM (e.g. 08:00-18:00)");
     };
+    // Both ends as clock times: a bare number would be read as seconds after midnight.
+    if !(a.contains(':') && b.contains(':')) {
+        bail!("--hours {text:?}: expected HH:MM-HH:MM (e.g. 08:00-18:00)");
+    }
     let (a, b) = (
         parse(a).with_context(|| format!("--hours {text:?}"))?,
         parse(b).with_context(|| format!("--hours {text:?}"))?,
@@ -371,8 +389,8 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
     check_threads(a.threads)?;
-    if !(a.dwell.is_finite() && a.dwell > 0.0) {
-        bail!("--dwell {}: expected a positive number of seconds", a.dwell);
+    if !(a.dwell.is_finite() && a.dwell > 0.0 && a.dwell <= 86_400.0) {
+        bail!("--dwell {}: expected seconds in (0, 86400]", a.dwell);
     }
     let sim = SimParams {
         detection_radius: config.planner.actions.detection_radius,

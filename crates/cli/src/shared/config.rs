@@ -48,9 +48,11 @@ pub fn apply_objective_flags(config: &mut Config, a: &ObjectiveArgs) -> Result<(
         })?;
     }
     if let Some(d) = a.deadline {
-        let t_max = config.planner.actions.t_max;
-        if !(d.is_finite() && d > 0.0 && d <= t_max) {
-            bail!("--deadline {d}: expected seconds in (0, t_max = {t_max}]");
+        let (t_max, dt) = (config.planner.actions.t_max, config.planner.actions.dt);
+        // Read on the grid step round(D/Δt): below Δt it could be step 0, where nothing has
+        // succeeded yet.
+        if !(d.is_finite() && d >= dt && d <= t_max) {
+            bail!("--deadline {d}: expected seconds in [dt = {dt}, t_max = {t_max}]");
         }
         config.planner.deadline = Some(d);
     }

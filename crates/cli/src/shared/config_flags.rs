@@ -190,7 +190,7 @@ impl<S: Sections> clap::Args for ConfigFlags<S> {
                 .iter()
                 .filter(|(s, k, _)| *s == key.section && *k == key.key)
             {
-                arg = arg.alias(*alias);
+                arg = arg.visible_alias(*alias);
             }
             cmd = cmd.arg(arg);
         }

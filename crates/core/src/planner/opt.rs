@@ -510,7 +510,7 @@ impl<'a> Space<'a> {
         self.actions.places.len()
     }
 
-    /// Wait levels at a place: its own T′ ([`BASE_LEVEL`]) and those whose timeouts differ
+    /// Wait levels at a place: its own T′ (level 1) and those whose timeouts differ
     /// from it and from every lower level's (0.5·T′ clamped up to T′ is T′ again).
     pub fn levels(&self, place: usize) -> Vec<u8> {
         distinct_levels(&self.ladders[place])

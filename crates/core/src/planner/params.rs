@@ -342,9 +342,12 @@ impl PlannerParams {
         }
         if let Some(d) = self.deadline {
             let t_max = self.actions.t_max;
-            if !(d.is_finite() && d > 0.0 && d <= t_max) {
+            let dt = self.actions.dt;
+            // The objective is read on the grid step round(D/Δt): a deadline below Δt/2 would be
+            // step 0, where nothing can have succeeded.
+            if !(d.is_finite() && d >= dt && d <= t_max) {
                 return Err(format!(
-                    "deadline = {d} (expected seconds in (0, t_max = {t_max}])"
+                    "deadline = {d} (expected seconds in [dt = {dt}, t_max = {t_max}])"
                 ));
             }
         }

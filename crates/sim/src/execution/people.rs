@@ -113,6 +113,14 @@ impl ModelPeople {
         self.dwell
     }
 
+    /// The largest total rate (people per second) of any bin.
+    pub fn busiest_rate(&self) -> f64 {
+        self.bins
+            .iter()
+            .map(|b| b.last().map_or(0.0, |&(_, c)| c))
+            .fold(0.0, f64::max)
+    }
+
     /// Total rate (people per second) of the bin containing time `t`.
     pub fn total_rate(&self, t: f64) -> f64 {
         self.bins[self.bin_index(t)].last().map_or(0.0, |&(_, c)| c)

@@ -127,6 +127,13 @@ impl SimParams {
                 return Err(format!("{name} = {v} (expected a number >= 0)"));
             }
         }
+        let max_speed = person_search_core::actions::MAX_SPEED;
+        if self.speed > max_speed {
+            return Err(format!(
+                "speed = {} (expected at most {max_speed} m/s)",
+                self.speed
+            ));
+        }
         if !(self.fov_deg.is_finite() && self.fov_deg > 0.0 && self.fov_deg <= 360.0) {
             return Err(format!(
                 "fov_deg = {} (expected degrees in (0, 360])",
