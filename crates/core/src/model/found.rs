@@ -111,11 +111,13 @@ impl FoundParams {
         check("join_distance", self.join_distance, false)?;
         check("flicker", self.flicker, false)?;
         check("sample", self.sample, true)?;
-        if self.sample > 1.0 {
+        if !(0.01..=1.0).contains(&self.sample) {
+            // Tracks are resampled at this interval for every virtual observer: a microsecond
+            // makes an hour of tracks billions of samples.
             return Err(ModelError::BadParam {
                 name: "sample",
                 value: self.sample,
-                expected: "at most 1 second",
+                expected: "0.01 to 1 second",
             });
         }
         Ok(())
@@ -1049,6 +1051,12 @@ mod tests {
                 ..
             })
         ));
+        for sample in [1e-6, 2.0] {
+            assert!(matches!(
+                FoundParams { sample, ..p }.validate(),
+                Err(ModelError::BadParam { name: "sample", .. })
+            ));
+        }
         let mut c = vec![FoundCounts::default(); 4];
         c[3].wait_present = 5.0;
         c[3].wait_exposure = 4.0;

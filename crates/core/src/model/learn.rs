@@ -485,6 +485,10 @@ mod tests {
             run(&mut m, &[pose(1.0, f64::NAN, 0.0)]),
             Err(LearnError::BadPose { index: 0 })
         );
+        assert!(matches!(
+            LearnParams { step: 1e-6, ..p }.validate(),
+            Err(LearnError::Param(ModelError::BadParam { name: "step", .. }))
+        ));
         let bad = LearnParams { step: 0.0, ..p };
         assert!(matches!(
             learn_from_robot(

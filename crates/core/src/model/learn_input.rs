@@ -73,6 +73,9 @@ impl Default for LearnParams {
     }
 }
 
+/// The shortest accepted learning step [`LearnParams::step`], seconds.
+pub const MIN_STEP: f64 = 0.01;
+
 /// The largest [`LearnParams::time_offset`], seconds (about 317 years: beyond it adding the
 /// offset to a log time loses the log's sub-second precision).
 pub const MAX_TIME_OFFSET: f64 = 1e10;
@@ -85,6 +88,15 @@ impl LearnParams {
     pub fn validate(&self) -> Result<(), LearnError> {
         let check = |name, v, positive| check_number(name, v, positive).map_err(LearnError::Param);
         check("step", self.step, true)?;
+        if self.step < MIN_STEP {
+            // Each step visits every cell in view: a microsecond step makes a day of logs
+            // 10¹¹ steps.
+            return Err(LearnError::Param(ModelError::BadParam {
+                name: "step",
+                value: self.step,
+                expected: "at least 0.01 seconds",
+            }));
+        }
         check("training_range", self.training_range, true)?;
         check("max_pose_gap", self.max_pose_gap, false)?;
         check("min_track_duration", self.min_track_duration, false)?;
