@@ -605,6 +605,12 @@ fn trials_refuse_bad_input_without_writing_anything() {
     };
     let m = s(&map);
     let md = s(&model);
+    // The usual world and help location with --calibration people, and `extra` flags.
+    let cal = |extra: &[&str]| -> Vec<String> {
+        let mut v = vec!["--map", m, "--model", md, "--calibration", "--at", "3,3"];
+        v.extend_from_slice(extra);
+        base(&v)
+    };
     let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
         (
             base(&[
@@ -859,59 +865,19 @@ fn trials_refuse_bad_input_without_writing_anything() {
             ],
         ),
         (
-            base(&[
-                "--map",
-                m,
-                "--model",
-                md,
-                "--calibration",
-                "--at",
-                "3,3",
-                "--hours",
-                "8-9",
-            ]),
+            cal(&["--hours", "8-9"]),
             vec!["--hours \"8-9\"", "HH:MM-HH:MM"],
         ),
         (
-            base(&[
-                "--map",
-                m,
-                "--model",
-                md,
-                "--calibration",
-                "--at",
-                "3,3",
-                "--speed",
-                "1e5",
-            ]),
+            cal(&["--speed", "1e5"]),
             vec!["--speed", "expected at most 20 m/s"],
         ),
         (
-            base(&[
-                "--map",
-                m,
-                "--model",
-                md,
-                "--calibration",
-                "--at",
-                "3,3",
-                "--planner-speed",
-                "1e9",
-            ]),
+            cal(&["--planner-speed", "1e9"]),
             vec!["--planner-speed", "0.001 to 20 m/s"],
         ),
         (
-            base(&[
-                "--map",
-                m,
-                "--model",
-                md,
-                "--calibration",
-                "--at",
-                "3,3",
-                "--wait-margin",
-                "1e9",
-            ]),
+            cal(&["--wait-margin", "1e9"]),
             vec!["--wait-margin", "[0, t_max"],
         ),
     ];
