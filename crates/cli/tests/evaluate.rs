@@ -112,5 +112,10 @@ fn evaluate_bad_flags() {
         &["--strategies", "best"],
     );
     assert_clean_failure(&with(&["--bin", "99"]), &["--bin 99"]);
+    // The report times reach 140 s: a shorter horizon is refused naming the flag.
+    assert_clean_failure(
+        &with(&["--t-max", "20"]),
+        &["t_max = 20 s", "--t-max", "at least 140 s"],
+    );
     assert!(!out.exists());
 }

@@ -193,8 +193,12 @@ pub fn evaluate(
         .iter()
         .find(|&&t| !(t.is_finite() && t >= 0.0 && t <= t_max))
     {
+        let last = eval.times.iter().copied().fold(0.0, f64::max);
         return Err(EvalError::Params(format!(
-            "report time {t} s is outside [0, t_max = {t_max} s]"
+            "report time {t} s is outside [0, t_max = {t_max} s]: the evaluation reports \
+             p_s,T at {:?} s, so t_max (--t-max, [planner.actions] t_max) must be at least \
+             {last} s",
+            eval.times
         )));
     }
     let starts = sample_starts(space, eval.starts, eval.seed);
