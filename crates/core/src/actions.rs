@@ -21,7 +21,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::Point;
 use crate::model::FoundField;
-use crate::model::found::MAX_SHAPE;
 
 /// What the actions need from a people model: the summed rate (people events per second) of the
 /// admissible cells whose centre lies within `radius` of a point. Unobserved cells count 0.
@@ -259,11 +258,7 @@ impl WaitAction {
         return_distance: f64,
     ) -> Self {
         let mu_w = rates.disc_rate(at, params.detection_radius).max(0.0);
-        let timeout = if mu_w > 0.0 {
-            -(1.0 - params.confidence).ln() / mu_w
-        } else {
-            params.t_max
-        };
+        let timeout = paper_timeout(mu_w, params);
         Self {
             place,
             at,
@@ -304,9 +299,8 @@ impl WaitAction {
         };
         w.mu_w = f.rate_after_empty();
         w.present = f.present.clamp(0.0, 1.0);
-        let shape = f.mixture_shape();
         // A shape beyond any learned one (a huge prior α0 with no spread) is the exponential.
-        w.shape = (shape.is_finite() && shape < MAX_SHAPE).then_some(shape);
+        w.shape = f.finite_mixture_shape();
         let target = 1.0 - params.confidence;
         let floor = tau + params.wait_margin;
         let cap = (2.0 * params.t_max).max(floor);
@@ -345,11 +339,7 @@ impl WaitAction {
     /// a known rate, and the paper's timeout T′ = −ln(1 − p′)/μ_w; a `psbt-opt` wait of another
     /// duration succeeds with 1 − e^(−μ_w·T), not p′).
     fn is_paper(&self, params: &ActionParams) -> bool {
-        let paper_timeout = if self.mu_w > 0.0 {
-            -(1.0 - params.confidence).ln() / self.mu_w
-        } else {
-            params.t_max
-        };
+        let paper_timeout = paper_timeout(self.mu_w, params);
         self.delay == 0.0
             && self.present == 0.0
             && self.shape.is_none()
@@ -470,6 +460,15 @@ fn factor_hazard(l: f64, d: f64) -> f64 {
         l * (1.0 - x * (0.5 - x / 3.0))
     } else {
         (1.0 + x).ln() / d
+    }
+}
+
+/// The paper's wait timeout T′ = −ln(1 − p′)/μ_w (eq. 9), or t_max when nobody comes.
+fn paper_timeout(mu_w: f64, params: &ActionParams) -> f64 {
+    if mu_w > 0.0 {
+        -(1.0 - params.confidence).ln() / mu_w
+    } else {
+        params.t_max
     }
 }
 

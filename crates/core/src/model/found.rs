@@ -798,6 +798,13 @@ impl WaitFound {
         1.0 / ((1.0 + 1.0 / self.alpha) * (1.0 + self.dispersion) - 1.0)
     }
 
+    /// [`Self::mixture_shape`] while it is below [`MAX_SHAPE`]; `None` beyond (no spread at
+    /// all: the law is the exponential, the mixture's limit).
+    pub fn finite_mixture_shape(&self) -> Option<f64> {
+        let a = self.mixture_shape();
+        (a.is_finite() && a < MAX_SHAPE).then_some(a)
+    }
+
     /// The mean arrival rate given that nobody findable was there when the robot arrived.
     ///
     /// Presence and arrivals share the factor Z of the predictive mixture (Gamma of shape a =
@@ -809,11 +816,10 @@ impl WaitFound {
     /// two chances (someone there, someone coming) twice at places that are busy at some times
     /// and empty at others.
     pub fn rate_after_empty(&self) -> f64 {
-        let a = self.mixture_shape();
-        if !(a.is_finite() && a < MAX_SHAPE) {
+        let Some(a) = self.finite_mixture_shape() else {
             // No spread at all (a huge prior shape): nothing to learn from an empty place.
             return self.rate();
-        }
+        };
         let rest = (1.0 - self.present).clamp(0.0, 1.0);
         if rest <= 0.0 {
             return 0.0;
@@ -829,12 +835,10 @@ impl WaitFound {
         if t < tau {
             return 1.0;
         }
-        let a = self.mixture_shape();
         let x = self.rate_after_empty() * (t - tau);
-        let g = if a.is_finite() && a < MAX_SHAPE {
-            (1.0 + x / a).powf(-a)
-        } else {
-            (-x).exp()
+        let g = match self.finite_mixture_shape() {
+            Some(a) => (1.0 + x / a).powf(-a),
+            None => (-x).exp(),
         };
         (1.0 - self.present) * g
     }
