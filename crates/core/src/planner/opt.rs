@@ -207,7 +207,7 @@ impl Goal {
             return fa;
         }
         let (va, vb) = (self.value(a), self.value(b));
-        let tol = 1e-12 * va.abs().max(vb.abs()).max(1.0);
+        let tol = tie_tolerance(va.abs().max(vb.abs()));
         if va > vb + tol {
             true
         } else if va < vb - tol {
@@ -377,6 +377,12 @@ impl Goal {
         }
         self.eval(&s)
     }
+}
+
+/// How close two objective values of magnitude about `v` count as a tie ([`Goal::better`]):
+/// a relative 10⁻¹² (absolute below 1).
+fn tie_tolerance(v: f64) -> f64 {
+    1e-12 * v.abs().max(1.0)
 }
 
 /// The levels of a ladder of timeouts that `psbt-opt` tries: [`BASE_LEVEL`] and every level
@@ -702,7 +708,7 @@ impl<'a> Space<'a> {
         // The tolerance of `Goal::better`: a tree within it of the best but with fewer children
         // would beat it, so its subtree is kept.
         let v = self.goal.value(be);
-        self.goal.feasible(be) && ub < v - 1e-12 * v.abs().max(1.0)
+        self.goal.feasible(be) && ub < v - tie_tolerance(v)
     }
 
     fn dfs(&mut self, cand: &mut Cand, s: &State, best: &mut Option<(Cand, Eval, usize)>) {

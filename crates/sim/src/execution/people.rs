@@ -115,15 +115,12 @@ impl ModelPeople {
 
     /// The largest total rate (people per second) of any bin.
     pub fn busiest_rate(&self) -> f64 {
-        self.bins
-            .iter()
-            .map(|b| b.last().map_or(0.0, |&(_, c)| c))
-            .fold(0.0, f64::max)
+        self.bins.iter().map(|b| bin_total(b)).fold(0.0, f64::max)
     }
 
     /// Total rate (people per second) of the bin containing time `t`.
     pub fn total_rate(&self, t: f64) -> f64 {
-        self.bins[self.bin_index(t)].last().map_or(0.0, |&(_, c)| c)
+        bin_total(&self.bins[self.bin_index(t)])
     }
 
     fn bin_index(&self, t: f64) -> usize {
@@ -150,6 +147,11 @@ impl ModelPeople {
         }
         first.unwrap_or_else(|| self.geometry.index_centre(cell))
     }
+}
+
+/// The total rate of a bin's (cell, cumulative rate) list: its last cumulative rate.
+fn bin_total(bin: &[(usize, f64)]) -> f64 {
+    bin.last().map_or(0.0, |&(_, c)| c)
 }
 
 /// One pedestrian track of a replayed log.
