@@ -325,8 +325,8 @@ pub struct DistanceField {
 #[derive(Debug, Clone)]
 struct Resume {
     queue: MonotoneQueue,
-    passable: Arc<[bool]>,
-    component: Arc<[u32]>,
+    passable: Arc<Vec<bool>>,
+    component: Arc<Vec<u32>>,
 }
 
 /// Runs Dijkstra from the queue's state until the smallest key exceeds `until`.

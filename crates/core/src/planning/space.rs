@@ -52,9 +52,11 @@ pub enum PlanError {
 #[derive(Debug, Clone)]
 pub struct PlanningSpace {
     geometry: GridGeometry,
-    // Shared (cheap to clone) so that a lazily completed distance field can keep them.
-    passable: Arc<[bool]>,
-    component: Arc<[u32]>,
+    // Shared (cheap to clone) so that a lazily completed distance field can keep them. An
+    // `Arc<Vec<_>>` rather than `Arc<[_]>`: converting a vector into a shared slice copies it
+    // (2.5 MB on the demo floor, a tenth of a `plan` process's page faults).
+    passable: Arc<Vec<bool>>,
+    component: Arc<Vec<u32>>,
     robot_radius: f64,
 }
 
@@ -120,8 +122,8 @@ impl PlanningSpace {
         let component = label_components(w, h, &passable);
         Self {
             geometry,
-            passable: passable.into(),
-            component: component.into(),
+            passable: Arc::new(passable),
+            component: Arc::new(component),
             robot_radius: radius,
         }
     }
@@ -157,7 +159,7 @@ impl PlanningSpace {
     }
 
     /// The passable mask and the region labels, shared.
-    pub(crate) fn shared(&self) -> (Arc<[bool]>, Arc<[u32]>) {
+    pub(crate) fn shared(&self) -> (Arc<Vec<bool>>, Arc<Vec<u32>>) {
         (Arc::clone(&self.passable), Arc::clone(&self.component))
     }
 
@@ -254,9 +256,7 @@ impl PlanningSpace {
 /// `passable[k]`: no blocked cell centre lies within squared distance `limit` (in cells²) of
 /// cell k's centre — the same as `squared_distance_transform(…)[k] > limit`, computed by
 /// stamping the disc of offsets with di² + dj² ≤ limit, row span by row span, around every
-/// blocked cell with a 4-neighbour that is not blocked (or on the grid's edge). The nearest
-/// blocked cell of any free cell is such a cell: a blocked cell whose 4-neighbours are all
-/// blocked has one of them closer to the free cell.
+/// blocked cell.
 fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
     let mut passable: Vec<bool> = blocked.iter().map(|b| !b).collect();
     let r = limit.sqrt().floor() as usize;
@@ -274,32 +274,30 @@ fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
             hw
         })
         .collect();
+    // The union of the discs around the cells a..=b of one row is, in each row of the disc,
+    // the span [a − hw, b + hw]: one stamp per run of blocked cells.
     for j in 0..h {
-        for i in 0..w {
-            let k = j * w + i;
-            if !blocked[k] {
+        let row = &blocked[j * w..(j + 1) * w];
+        let mut i = 0;
+        while i < w {
+            if !row[i] {
+                i += 1;
                 continue;
             }
-            let edge = i == 0
-                || j == 0
-                || i + 1 == w
-                || j + 1 == h
-                || !blocked[k - 1]
-                || !blocked[k + 1]
-                || !blocked[k - w]
-                || !blocked[k + w];
-            if !edge {
-                continue;
+            let a = i;
+            while i < w && row[i] {
+                i += 1;
             }
+            let b = i - 1;
             for (dj, &hw) in half.iter().enumerate() {
-                let (lo, hi) = (i.saturating_sub(hw), (i + hw).min(w - 1));
+                let (lo, hi) = (a.saturating_sub(hw), (b + hw).min(w - 1));
                 if j + dj < h {
-                    let row = (j + dj) * w;
-                    passable[row + lo..=row + hi].fill(false);
+                    let r0 = (j + dj) * w;
+                    passable[r0 + lo..=r0 + hi].fill(false);
                 }
                 if dj > 0 && j >= dj {
-                    let row = (j - dj) * w;
-                    passable[row + lo..=row + hi].fill(false);
+                    let r0 = (j - dj) * w;
+                    passable[r0 + lo..=r0 + hi].fill(false);
                 }
             }
         }
