@@ -61,39 +61,38 @@ impl GridPath {
     }
 }
 
-/// The eight moves on a grid of width `w`: (index offset, cost, orthogonal offsets to check).
-fn moves(w: usize) -> [(isize, u32, isize, isize); 8] {
+/// The eight moves on a grid of width `w`, in the order of the bits of
+/// [`PlanningSpace::move_masks`] and of [`MOVE_STEPS`]: (index offset, cost).
+fn moves(w: usize) -> [(isize, u32); 8] {
     let w = w as isize;
     [
-        (1, STRAIGHT, 0, 0),
-        (-1, STRAIGHT, 0, 0),
-        (w, STRAIGHT, 0, 0),
-        (-w, STRAIGHT, 0, 0),
-        (w + 1, DIAGONAL, 1, w),
-        (w - 1, DIAGONAL, -1, w),
-        (-w + 1, DIAGONAL, 1, -w),
-        (-w - 1, DIAGONAL, -1, -w),
+        (1, STRAIGHT),
+        (-1, STRAIGHT),
+        (w, STRAIGHT),
+        (-w, STRAIGHT),
+        (w + 1, DIAGONAL),
+        (w - 1, DIAGONAL),
+        (-w + 1, DIAGONAL),
+        (-w - 1, DIAGONAL),
     ]
 }
 
-/// Calls `f(neighbour, step_cost)` for every passable neighbour of passable cell `k`.
+/// Calls `f(neighbour, step_cost)` for every neighbour cell `k` may move to (passable, no
+/// corner cut), in the order of the move table; none for a cell that is not passable.
 #[inline]
 fn for_neighbours(
-    passable: &[bool],
-    table: &[(isize, u32, isize, isize); 8],
+    masks: &[u8],
+    table: &[(isize, u32); 8],
     k: usize,
     mut f: impl FnMut(usize, u32),
 ) {
-    let ki = k as isize;
-    for &(off, cost, o1, o2) in table {
-        let n = (ki + off) as usize;
-        if !passable[n] {
-            continue;
+    let m = masks[k];
+    // A fixed loop over the eight bits (unrolled, its costs constant) rather than over the
+    // set bits only: in open space every bit is set, and this is the faster loop.
+    for (b, &(off, cost)) in table.iter().enumerate() {
+        if m & (1 << b) != 0 {
+            f(k.wrapping_add_signed(off), cost);
         }
-        if cost == DIAGONAL && !(passable[(ki + o1) as usize] && passable[(ki + o2) as usize]) {
-            continue;
-        }
-        f(n, cost);
     }
 }
 
@@ -179,7 +178,7 @@ impl AStar {
         self.reset();
         let w = space.geometry().width();
         let table = moves(w);
-        let passable = space.passable();
+        let masks = space.move_masks();
         let goal_xy = (goal % w, goal / w);
         self.g[start] = !0;
         self.touched.push(start);
@@ -197,20 +196,16 @@ impl AStar {
             // One division per expanded cell: the neighbours' heuristics from its column and
             // row (the same values as `octile`, without a division per neighbour).
             let (ki, kj) = (k % w, k / w);
-            let ks = k as isize;
             // No check of `closed[n]`: the octile heuristic is consistent for these integer
             // costs, so a closed neighbour already has its optimal g ≤ gk + c and is never
             // updated (the same search, one load fewer per neighbour). The moves in the order
-            // of `for_neighbours`.
-            for (&(off, c, o1, o2), &(di, dj)) in table.iter().zip(&MOVE_STEPS) {
-                let n = (ks + off) as usize;
-                if !passable[n] {
+            // of `for_neighbours`, from the cell's move mask (one load for all eight).
+            let m = masks[k];
+            for (b, (&(off, c), &(di, dj))) in table.iter().zip(&MOVE_STEPS).enumerate() {
+                if m & (1 << b) == 0 {
                     continue;
                 }
-                if c == DIAGONAL && !(passable[(ks + o1) as usize] && passable[(ks + o2) as usize])
-                {
-                    continue;
-                }
+                let n = k.wrapping_add_signed(off);
                 let ng = gk + c;
                 // ng < g[n], complemented (an unreached cell holds !UNREACHED = 0).
                 if !ng > self.g[n] {
@@ -325,25 +320,19 @@ pub struct DistanceField {
 #[derive(Debug, Clone)]
 struct Resume {
     queue: MonotoneQueue,
-    passable: Arc<Vec<bool>>,
+    masks: Arc<Vec<u8>>,
     component: Arc<Vec<u32>>,
 }
 
 /// Runs Dijkstra from the queue's state until the smallest key exceeds `until`.
-fn dijkstra_run(
-    passable: &[bool],
-    w: usize,
-    cost: &mut [u32],
-    heap: &mut MonotoneQueue,
-    until: u32,
-) {
+fn dijkstra_run(masks: &[u8], w: usize, cost: &mut [u32], heap: &mut MonotoneQueue, until: u32) {
     let table = moves(w);
     while let Some((c, k)) = heap.pop_at_most(until) {
         let k = k as usize;
         if c > cost[k] {
             continue;
         }
-        for_neighbours(passable, &table, k, |nb, step| {
+        for_neighbours(masks, &table, k, |nb, step| {
             let nc = c + step;
             if nc < cost[nb] {
                 cost[nb] = nc;
@@ -383,7 +372,7 @@ impl DistanceField {
             cost[source] = 0;
             heap.push(0, source as u32);
             dijkstra_run(
-                space.passable(),
+                space.move_masks(),
                 space.geometry().width(),
                 &mut cost,
                 &mut heap,
@@ -392,10 +381,10 @@ impl DistanceField {
         }
         let complete = heap.peek_key().is_none();
         let resume = (!complete).then(|| {
-            let (passable, component) = space.shared();
+            let (masks, component) = space.shared();
             Box::new(Resume {
                 queue: heap,
-                passable,
+                masks,
                 component,
             })
         });
@@ -417,7 +406,7 @@ impl DistanceField {
         if space.is_passable(source) {
             let w = space.geometry().width();
             let table = moves(w);
-            let passable = space.passable();
+            let masks = space.move_masks();
             let mut heap = MonotoneQueue::default();
             cost[source] = 0;
             heap.push(0, source as u32);
@@ -426,7 +415,7 @@ impl DistanceField {
                 if c > cost[k] {
                     continue;
                 }
-                for_neighbours(passable, &table, k, |nb, step| {
+                for_neighbours(masks, &table, k, |nb, step| {
                     let nc = c + step;
                     if nc < cost[nb] && nc <= max_cost {
                         cost[nb] = nc;
@@ -458,7 +447,7 @@ impl DistanceField {
                 let mut cost = self.cost.clone();
                 let mut heap = r.queue.clone();
                 dijkstra_run(
-                    &r.passable,
+                    &r.masks,
                     self.geometry.width(),
                     &mut cost,
                     &mut heap,
@@ -535,13 +524,13 @@ impl DistanceField {
             self.full_costs()
         };
         let table = moves(self.geometry.width());
-        let passable = space.passable();
+        let masks = space.move_masks();
         let mut cells = vec![cell];
         let mut k = cell;
         while k != self.source {
             let ck = costs[k];
             let mut next = None;
-            for_neighbours(passable, &table, k, |n, step| {
+            for_neighbours(masks, &table, k, |n, step| {
                 if next.is_none() && costs[n] != UNREACHED && costs[n] + step == ck {
                     next = Some(n);
                 }

@@ -57,6 +57,8 @@ pub struct PlanningSpace {
     // (2.5 MB on the demo floor, a tenth of a `plan` process's page faults).
     passable: Arc<Vec<bool>>,
     component: Arc<Vec<u32>>,
+    /// Per cell, the moves the searches may take from it (see [`move_masks`]).
+    moves: Arc<Vec<u8>>,
     robot_radius: f64,
 }
 
@@ -120,10 +122,12 @@ impl PlanningSpace {
             passable[j * w + w - 1] = false;
         }
         let component = label_components(w, h, &passable);
+        let moves = move_masks(w, h, &passable);
         Self {
             geometry,
             passable: Arc::new(passable),
             component: Arc::new(component),
+            moves: Arc::new(moves),
             robot_radius: radius,
         }
     }
@@ -158,9 +162,16 @@ impl PlanningSpace {
         self.passable.iter().filter(|&&p| p).count()
     }
 
-    /// The passable mask and the region labels, shared.
-    pub(crate) fn shared(&self) -> (Arc<Vec<bool>>, Arc<Vec<u32>>) {
-        (Arc::clone(&self.passable), Arc::clone(&self.component))
+    /// Per cell, bit m set when the searches' move m (in the order of
+    /// `search::MOVE_STEPS`) leads from the cell to a passable cell without cutting a corner;
+    /// 0 for cells that are not passable.
+    pub(crate) fn move_masks(&self) -> &[u8] {
+        &self.moves
+    }
+
+    /// The move masks and the region labels, shared.
+    pub(crate) fn shared(&self) -> (Arc<Vec<u8>>, Arc<Vec<u32>>) {
+        (Arc::clone(&self.moves), Arc::clone(&self.component))
     }
 
     /// Connected-region label of a cell ([`NO_COMPONENT`] when not passable).
@@ -303,6 +314,41 @@ fn inflate(w: usize, h: usize, blocked: &[bool], limit: f64) -> Vec<bool> {
         }
     }
     passable
+}
+
+/// The move masks of [`PlanningSpace::move_masks`]: bit m of cell k is set when k is
+/// passable and so is its neighbour by move m (E, W, N, S, NE, NW, SE, SW: the order of the
+/// searches' move table), and, for a diagonal, both orthogonal cells it passes. The outer ring
+/// is never passable, so the neighbours of every other cell are on the grid.
+fn move_masks(w: usize, h: usize, passable: &[bool]) -> Vec<u8> {
+    let n = w * h;
+    let mut masks = vec![0u8; n];
+    if w < 3 || h < 3 {
+        return masks;
+    }
+    // Cells w + 1 .. n − w − 1; each neighbour array is the mask shifted by its offset.
+    let (lo, len) = (w + 1, n - 2 * w - 2);
+    let at = |off: usize| &passable[off..off + len];
+    let (c, e, west, no, so) = (at(lo), at(lo + 1), at(lo - 1), at(lo + w), at(lo - w));
+    let (ne, nw, se, sw) = (
+        at(lo + w + 1),
+        at(lo + w - 1),
+        at(lo - w + 1),
+        at(lo - w - 1),
+    );
+    for (j, out) in masks[lo..lo + len].iter_mut().enumerate() {
+        let (ej, wj, nj, sj) = (e[j] as u8, west[j] as u8, no[j] as u8, so[j] as u8);
+        let m = ej
+            | (wj << 1)
+            | (nj << 2)
+            | (sj << 3)
+            | ((ne[j] as u8 & ej & nj) << 4)
+            | ((nw[j] as u8 & wj & nj) << 5)
+            | ((se[j] as u8 & ej & sj) << 6)
+            | ((sw[j] as u8 & wj & sj) << 7);
+        *out = m * c[j] as u8;
+    }
+    masks
 }
 
 /// Labels the 4-connected regions of passable cells. With the no-corner-cutting rule of the
