@@ -243,7 +243,15 @@ impl PlanningSpace {
                 if !ok(k) {
                     continue;
                 }
-                let d = g.cell_centre(i, j).distance(p);
+                let c = g.cell_centre(i, j);
+                // A cell clearly farther than the bound or the best so far cannot win: skip
+                // its `hypot` (the margin covers the rounding of the squared distance, so
+                // every cell that could win or tie is still compared exactly).
+                let bound = best.map_or(max_snap, |(bd, _)| bd.min(max_snap)) * (1.0 + 1e-9);
+                if c.distance_sq(p) > bound * bound {
+                    continue;
+                }
+                let d = c.distance(p);
                 if d <= max_snap && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
                     best = Some((d, k));
                 }
