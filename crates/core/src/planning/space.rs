@@ -488,6 +488,51 @@ mod tests {
     }
 
     #[test]
+    fn move_masks_are_the_passable_moves_without_corner_cutting() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // (column, row) steps in the order of the bits.
+        let steps = [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (-1, 1),
+            (1, -1),
+            (-1, -1),
+        ];
+        for _ in 0..30 {
+            let (w, h) = (rng.random_range(1..30_usize), rng.random_range(1..30_usize));
+            let g = GridGeometry::new(w, h, 1.0, [0.0; 3]).unwrap();
+            let mask: Vec<bool> = (0..w * h)
+                .map(|_| rng.random_range(0.0..1.0) < 0.7)
+                .collect();
+            let s = PlanningSpace::from_passable(g, mask);
+            let free = |i: isize, j: isize| {
+                i >= 0
+                    && j >= 0
+                    && (i as usize) < w
+                    && (j as usize) < h
+                    && s.is_passable(j as usize * w + i as usize)
+            };
+            for j in 0..h as isize {
+                for i in 0..w as isize {
+                    let mut want = 0u8;
+                    for (b, &(di, dj)) in steps.iter().enumerate() {
+                        let ok = free(i, j)
+                            && free(i + di, j + dj)
+                            && (di == 0 || dj == 0 || (free(i + di, j) && free(i, j + dj)));
+                        want |= u8::from(ok) << b;
+                    }
+                    let k = j as usize * w + i as usize;
+                    assert_eq!(s.move_masks()[k], want, "{w}x{h} cell ({i}, {j})");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn inflation_matches_the_distance_transform() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
