@@ -344,17 +344,18 @@ fn move_masks(w: usize, h: usize, passable: &[bool]) -> Vec<u8> {
         at(lo - w + 1),
         at(lo - w - 1),
     );
+    let b = |v: &[bool], j: usize| u8::from(v[j]);
     for (j, out) in masks[lo..lo + len].iter_mut().enumerate() {
-        let (ej, wj, nj, sj) = (e[j] as u8, west[j] as u8, no[j] as u8, so[j] as u8);
+        let (ej, wj, nj, sj) = (b(e, j), b(west, j), b(no, j), b(so, j));
         let m = ej
             | (wj << 1)
             | (nj << 2)
             | (sj << 3)
-            | ((ne[j] as u8 & ej & nj) << 4)
-            | ((nw[j] as u8 & wj & nj) << 5)
-            | ((se[j] as u8 & ej & sj) << 6)
-            | ((sw[j] as u8 & wj & sj) << 7);
-        *out = m * c[j] as u8;
+            | ((b(ne, j) & ej & nj) << 4)
+            | ((b(nw, j) & wj & nj) << 5)
+            | ((b(se, j) & ej & sj) << 6)
+            | ((b(sw, j) & wj & sj) << 7);
+        *out = m * b(c, j);
     }
     masks
 }
