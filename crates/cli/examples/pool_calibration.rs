@@ -21,6 +21,9 @@
 //!   runs, mean forecast, realised share and 95 % Wilson interval; a bin with at least 20 runs is
 //!   covered when its mean forecast (the diagonal) lies in the interval; the criterion is at least
 //!   80 % of those bins covered;
+//!   each bin also shows realised − forecast with a cluster-robust 95 % interval (runs at one
+//!   (dataset, help location) counted as correlated: CR1 sandwich, Student t with clusters − 1
+//!   degrees of freedom) and whether it holds 0: a diagnostic, not the criterion;
 //! - the Brier scores (exact and own) over all runs.
 //!
 //! When a folder holds `places_found.csv` (`place,observed`, from the `replay_places` example),
@@ -34,7 +37,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use person_search_core::stats::{Z_95, brier_score, wilson_interval};
+use person_search_core::stats::{
+    Z_95, brier_score, clustered_mean, reliability_bin_index, wilson_interval,
+};
 use person_search_sim::execution::calibration::reliability_bins;
 use serde::Serialize;
 
@@ -217,6 +222,18 @@ struct Bin {
     ci95: [f64; 2],
     judged: bool,
     covered: Option<bool>,
+    /// Realised share − mean forecast, with a 95 % interval that counts the runs of one
+    /// (dataset, help location) as correlated (`None` with fewer than two such clusters).
+    cluster_robust: Option<ClusterRobust>,
+}
+
+#[derive(Serialize)]
+struct ClusterRobust {
+    clusters: usize,
+    gap: f64,
+    ci95: [f64; 2],
+    /// Whether 0 (the diagonal) lies in the interval, for judged bins.
+    covered: Option<bool>,
 }
 
 #[derive(Serialize)]
@@ -229,6 +246,8 @@ struct Subset {
     reliability: Vec<Bin>,
     judged_bins: usize,
     covered_bins: usize,
+    /// Judged bins whose cluster-robust interval holds 0 (a diagnostic, not the criterion).
+    covered_bins_cluster_robust: usize,
     reliability_criterion_met: Option<bool>,
 }
 
@@ -245,6 +264,8 @@ struct Pooled {
     reliability: Vec<Bin>,
     judged_bins: usize,
     covered_bins: usize,
+    /// Judged bins whose cluster-robust interval holds 0 (a diagnostic, not the criterion).
+    covered_bins_cluster_robust: usize,
     reliability_criterion_met: Option<bool>,
     brier_exact: Option<f64>,
     brier_own: Option<f64>,
@@ -262,14 +283,38 @@ fn pooled_rows(runs: &[&Run], strategies: &[String]) -> Vec<Row> {
         .collect()
 }
 
-/// The reliability bins of `runs` and the numbers of judged and covered bins.
-fn reliability(runs: &[&Run]) -> (Vec<Bin>, usize, usize) {
+/// The reliability bins of `runs` and the numbers of judged and covered bins, and the
+/// number of judged bins covered by their cluster-robust interval.
+fn reliability(runs: &[&Run]) -> (Vec<Bin>, usize, usize, usize) {
     let exact: Vec<f64> = runs.iter().map(|r| r.exact).collect();
     let outcome: Vec<bool> = runs.iter().map(|r| r.back).collect();
+    // Cluster ids: one per (dataset, help location).
+    let mut ids: BTreeMap<(usize, &str), usize> = BTreeMap::new();
+    let cluster: Vec<usize> = runs
+        .iter()
+        .map(|r| {
+            let next = ids.len();
+            *ids.entry((r.dataset, r.place.as_str())).or_insert(next)
+        })
+        .collect();
     let bins: Vec<Bin> = reliability_bins(&exact, &outcome, BINS)
         .into_iter()
         .map(|b| {
             let judged = b.runs >= MIN_BIN_RUNS;
+            let (gaps, of): (Vec<f64>, Vec<usize>) = runs
+                .iter()
+                .zip(&cluster)
+                .filter(|(r, _)| {
+                    !r.exact.is_nan() && reliability_bin_index(r.exact, BINS) == b.index
+                })
+                .map(|(r, &c)| (f64::from(u8::from(r.back)) - r.exact.clamp(0.0, 1.0), c))
+                .unzip();
+            let cluster_robust = clustered_mean(&gaps, &of).map(|m| ClusterRobust {
+                clusters: m.clusters,
+                gap: m.mean,
+                ci95: [m.ci95.lo, m.ci95.hi],
+                covered: judged.then_some(m.ci95.contains(0.0)),
+            });
             Bin {
                 lo: b.lo,
                 hi: b.hi,
@@ -280,27 +325,41 @@ fn reliability(runs: &[&Run]) -> (Vec<Bin>, usize, usize) {
                 judged,
                 covered: judged
                     .then_some(b.ci95.lo <= b.mean_forecast && b.mean_forecast <= b.ci95.hi),
+                cluster_robust,
             }
         })
         .collect();
     let judged = bins.iter().filter(|b| b.judged).count();
     let covered = bins.iter().filter(|b| b.covered == Some(true)).count();
-    (bins, judged, covered)
+    let robust = bins
+        .iter()
+        .filter(|b| b.cluster_robust.as_ref().and_then(|c| c.covered) == Some(true))
+        .count();
+    (bins, judged, covered, robust)
 }
 
 fn criterion(judged: usize, covered: usize) -> Option<bool> {
     (judged > 0).then_some(covered as f64 >= MIN_COVERED * judged as f64)
 }
 
-fn reliability_md(md: &mut String, bins: &[Bin], judged: usize, covered: usize) {
+fn reliability_md(md: &mut String, bins: &[Bin], judged: usize, covered: usize, robust: usize) {
     let _ = writeln!(
         md,
-        "| bin | runs | mean forecast | realised [95 % CI] | diagonal in CI |\n|---|---|---|---|---|"
+        "| bin | runs | mean forecast | realised [95 % CI] | diagonal in CI | clusters | realised − forecast [cluster-robust 95 % CI] | 0 in it |\n|---|---|---|---|---|---|---|---|"
     );
+    let yes_no = |c: Option<bool>| match c {
+        Some(true) => "yes",
+        Some(false) => "**no**",
+        None => "(too few runs)",
+    };
     for b in bins {
+        let robust = b.cluster_robust.as_ref().map_or_else(
+            || "–".to_string(),
+            |c| format!("{:+.3} [{:+.3}, {:+.3}]", c.gap, c.ci95[0], c.ci95[1]),
+        );
         let _ = writeln!(
             md,
-            "| {:.1}–{:.1} | {} | {:.3} | {:.3} [{:.3}, {:.3}] | {} |",
+            "| {:.1}–{:.1} | {} | {:.3} | {:.3} [{:.3}, {:.3}] | {} | {} | {} | {} |",
             b.lo,
             b.hi,
             b.runs,
@@ -308,9 +367,12 @@ fn reliability_md(md: &mut String, bins: &[Bin], judged: usize, covered: usize) 
             b.realised,
             b.ci95[0],
             b.ci95[1],
-            match b.covered {
-                Some(true) => "yes",
-                Some(false) => "**no**",
+            yes_no(b.covered),
+            b.cluster_robust.as_ref().map_or(1, |c| c.clusters),
+            robust,
+            match &b.cluster_robust {
+                Some(c) => yes_no(c.covered),
+                None if b.judged => "(one cluster)",
                 None => "(too few runs)",
             }
         );
@@ -329,6 +391,14 @@ fn reliability_md(md: &mut String, bins: &[Bin], judged: usize, covered: usize) 
             Some(false) => "no",
             None => "no bin judged",
         }
+    );
+    let _ = writeln!(
+        md,
+        "\nWith intervals that count the runs at one (dataset, help location) as correlated \
+         (all strategies and start times there share its people; CR1 sandwich, Student t with \
+         clusters − 1 degrees of freedom), {robust} of the {judged} judged bins hold 0. A \
+         diagnostic of how much the binomial intervals above overstate the evidence, not the \
+         criterion."
     );
 }
 
@@ -453,14 +523,14 @@ fn run() -> Result<()> {
             }
         }
     }
-    let (bins, judged, covered) = reliability(&all);
+    let (bins, judged, covered, robust) = reliability(&all);
     let exact: Vec<f64> = runs.iter().map(|r| r.exact).collect();
     let own: Vec<f64> = runs.iter().map(|r| r.own).collect();
     let outcome: Vec<bool> = runs.iter().map(|r| r.back).collect();
     let observed_only = split.then(|| {
         let kept: Vec<&Run> = runs.iter().filter(|r| r.observed).collect();
         let rows = pooled_rows(&kept, &strategies);
-        let (bins, judged, covered) = reliability(&kept);
+        let (bins, judged, covered, robust) = reliability(&kept);
         Subset {
             description: "runs at places whose cell the found-person layer observed for waiting",
             places_left_out: left_out.clone(),
@@ -471,6 +541,7 @@ fn run() -> Result<()> {
             reliability: bins,
             judged_bins: judged,
             covered_bins: covered,
+            covered_bins_cluster_robust: robust,
         }
     });
     let report = Pooled {
@@ -486,6 +557,7 @@ fn run() -> Result<()> {
         reliability: bins,
         judged_bins: judged,
         covered_bins: covered,
+        covered_bins_cluster_robust: robust,
         brier_exact: brier_score(&exact, &outcome),
         brier_own: brier_score(&own, &outcome),
         observed_only,
@@ -518,7 +590,7 @@ fn run() -> Result<()> {
         md,
         "### Reliability over all runs ({BINS} bins of the exact forecast; judged with >= {MIN_BIN_RUNS} runs)\n"
     );
-    reliability_md(&mut md, &report.reliability, judged, covered);
+    reliability_md(&mut md, &report.reliability, judged, covered, robust);
     let fmt = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.3}"));
     let _ = writeln!(
         md,
@@ -543,7 +615,13 @@ fn run() -> Result<()> {
             "\nGap criterion met by every strategy: **{}**\n",
             if sub.gap_criterion_met { "yes" } else { "no" }
         );
-        reliability_md(&mut md, &sub.reliability, sub.judged_bins, sub.covered_bins);
+        reliability_md(
+            &mut md,
+            &sub.reliability,
+            sub.judged_bins,
+            sub.covered_bins,
+            sub.covered_bins_cluster_robust,
+        );
         md.push('\n');
     }
     let _ = writeln!(md, "### Per dataset and strategy\n");

@@ -211,6 +211,12 @@ pub struct ReliabilityBin {
     pub ci95: Interval,
 }
 
+/// The bin of forecast `f` (clamped to [0, 1]) among `bins` ≥ 1 equal bins of
+/// [`reliability_bins`]: ⌊f · bins⌋, with 1 in the last bin.
+pub fn reliability_bin_index(f: f64, bins: usize) -> usize {
+    ((f.clamp(0.0, 1.0) * bins as f64).floor() as usize).min(bins.max(1) - 1)
+}
+
 /// The reliability diagram of probability `forecasts` against `outcomes`: `bins` equal bins
 /// on [0, 1] (a forecast f falls in bin ⌊f · bins⌋, 1 in the last), each with its number of
 /// forecasts, their mean, the realised share and its 95 % Wilson interval; empty bins are left
@@ -227,7 +233,7 @@ pub fn reliability_bins(forecasts: &[f64], outcomes: &[bool], bins: usize) -> Ve
             continue;
         }
         let f = f.clamp(0.0, 1.0);
-        let k = ((f * bins as f64).floor() as usize).min(bins - 1);
+        let k = reliability_bin_index(f, bins);
         sums[k].0 += 1;
         sums[k].1 += f;
         sums[k].2 += usize::from(o);
@@ -246,6 +252,79 @@ pub fn reliability_bins(forecasts: &[f64], outcomes: &[bool], bins: usize) -> Ve
             ci95: wilson_interval(realised, n, Z_95).expect("a non-empty bin"),
         })
         .collect()
+}
+
+/// The 97.5 % quantile of Student's t distribution with `df` ≥ 1 degrees of freedom (the
+/// half-width factor of a two-sided 95 % interval): tabulated to three decimals up to 30, and
+/// beyond by the Cornish–Fisher expansion in 1/df (within 10⁻⁵ there).
+///
+/// # Panics
+/// If `df` is 0.
+pub fn student_t_975(df: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    assert!(df >= 1, "Student's t needs at least one degree of freedom");
+    if df <= TABLE.len() {
+        return TABLE[df - 1];
+    }
+    let (z, v) = (Z_95, df as f64);
+    let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
+    z + (z3 + z) / (4.0 * v)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * v * v * v)
+}
+
+/// A mean with a 95 % interval that takes the values of one cluster as correlated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClusteredMean {
+    /// The mean of all values.
+    pub mean: f64,
+    /// Its cluster-robust standard error.
+    pub se: f64,
+    /// Number of distinct clusters.
+    pub clusters: usize,
+    /// mean ± t(clusters − 1) · se.
+    pub ci95: Interval,
+}
+
+/// The mean of `values` with a cluster-robust (CR1 sandwich) standard error, values with the
+/// same `cluster` id counted as one correlated group:
+/// se² = C/(C − 1) · Σ_c (Σ_{i∈c} (x_i − x̄))² / n², and the interval x̄ ± t_{C−1} · se.
+/// With every value its own cluster this is the usual s/√n; copies of a value within its
+/// cluster change nothing. `None` with fewer than two clusters (no spread between them).
+///
+/// # Panics
+/// If the slices differ in length.
+pub fn clustered_mean(values: &[f64], cluster: &[usize]) -> Option<ClusteredMean> {
+    assert_eq!(values.len(), cluster.len(), "one cluster id per value");
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let mut sums: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+    for (&x, &c) in values.iter().zip(cluster) {
+        *sums.entry(c).or_insert(0.0) += x - mean;
+    }
+    let c = sums.len();
+    if c < 2 {
+        return None;
+    }
+    let ss: f64 = sums.values().map(|s| s * s).sum();
+    let se = (c as f64 / (c as f64 - 1.0) * ss).sqrt() / n as f64;
+    let half = student_t_975(c - 1) * se;
+    Some(ClusteredMean {
+        mean,
+        se,
+        clusters: c,
+        ci95: Interval {
+            lo: mean - half,
+            hi: mean + half,
+        },
+    })
 }
 
 #[cfg(test)]
@@ -318,5 +397,38 @@ mod tests {
         assert_eq!(brier_score(&[1.0, 0.0], &[true, false]), Some(0.0));
         assert!(brier_score(&[], &[]).is_none());
         assert!(brier_score(&[0.5], &[true, false]).is_none());
+    }
+
+    #[test]
+    fn student_t_quantiles() {
+        assert_eq!(student_t_975(1), 12.706);
+        assert_eq!(student_t_975(10), 2.228);
+        // Tables: t(0.975; 40) = 2.0211, t(0.975; 100) = 1.9840, t(0.975; 1000) = 1.9623.
+        assert!((student_t_975(40) - 2.0211).abs() < 1e-4);
+        assert!((student_t_975(100) - 1.9840).abs() < 1e-4);
+        assert!((student_t_975(1000) - 1.9623).abs() < 1e-4);
+        // The expansion continues the table.
+        assert!((student_t_975(31) - 2.0395).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_clustered_mean_of_singletons_is_the_usual_one_and_copies_add_nothing() {
+        let x = [0.1, -0.4, 0.3, 0.9, -0.2, 0.0];
+        let ids: Vec<usize> = (0..x.len()).collect();
+        let m = clustered_mean(&x, &ids).unwrap();
+        let mean = x.iter().sum::<f64>() / 6.0;
+        let s2 = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 5.0;
+        assert!((m.mean - mean).abs() < 1e-15);
+        assert!((m.se - (s2 / 6.0).sqrt()).abs() < 1e-15);
+        assert_eq!(m.clusters, 6);
+        assert!((m.ci95.hi - m.mean - 2.571 * m.se).abs() < 1e-12);
+        // Every value three times in its own cluster: the same mean and error.
+        let x3: Vec<f64> = x.iter().flat_map(|&v| [v, v, v]).collect();
+        let ids3: Vec<usize> = ids.iter().flat_map(|&c| [c, c, c]).collect();
+        let m3 = clustered_mean(&x3, &ids3).unwrap();
+        assert!((m3.mean - m.mean).abs() < 1e-15 && (m3.se - m.se).abs() < 1e-15);
+        // One cluster: no interval.
+        assert_eq!(clustered_mean(&x, &[7; 6]), None);
+        assert_eq!(clustered_mean(&[], &[]), None);
     }
 }
