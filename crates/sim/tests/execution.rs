@@ -844,6 +844,26 @@ fn trials_are_deterministic_whatever_the_thread_count() {
         assert_eq!(r.ends.iter().sum::<usize>(), 6);
         assert_eq!(r.successes, r.ends[0]);
     }
+    // A strategy's runs do not depend on which other strategies are asked for, or in which
+    // order.
+    let some = run_trials(
+        &inputs,
+        &TrialParams {
+            strategies: vec![Strategy::Nw, Strategy::Psbt],
+            ..params.clone()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(some.records.len(), 2 * 6 * 2);
+    for r in &some.records {
+        let same = one
+            .records
+            .iter()
+            .find(|o| (o.place, o.run, o.strategy) == (r.place, r.run, r.strategy))
+            .unwrap();
+        assert_eq!(r, same);
+    }
     // A different seed gives different runs.
     let other = run_trials(
         &inputs,

@@ -816,7 +816,7 @@ fn run_job(
             }
         })?;
     let mut out = Vec::with_capacity(params.strategies.len());
-    for (k, (&strategy, plan)) in params.strategies.iter().zip(&plans).enumerate() {
+    for (&strategy, plan) in params.strategies.iter().zip(&plans) {
         let analysis_error = |e: person_search_sbt::SbtError| TrialError::Analysis {
             place: place.clone(),
             run: i,
@@ -824,6 +824,13 @@ fn run_job(
             message: e.to_string(),
         };
         let (own, exact) = plan.predictions().map_err(analysis_error)?;
+        // Labelled by the strategy's place in `Strategy::ALL`, not in the requested list: a
+        // strategy's runs are the same whichever other strategies are asked for (and the
+        // default list, `Strategy::ALL`, numbers them as before).
+        let k = Strategy::ALL
+            .iter()
+            .position(|&s| s == strategy)
+            .expect("every strategy is in Strategy::ALL");
         let robot_seed = mix_seed(params.seed, &[STREAM_ROBOT, labels[0], labels[1], k as u64]);
         let outcome = run_plan(
             plan,
