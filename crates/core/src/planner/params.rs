@@ -49,7 +49,8 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// All strategies, in the order the reports list them.
+    /// All strategies, in the order the reports list them. `trials` numbers a strategy's
+    /// random stream by its place here, so reordering this list changes every trial's runs.
     pub const ALL: [Strategy; 8] = [
         Strategy::Psbt,
         Strategy::PsbtExact,

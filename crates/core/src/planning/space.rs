@@ -54,7 +54,8 @@ pub struct PlanningSpace {
     geometry: GridGeometry,
     // Shared (cheap to clone) so that a lazily completed distance field can keep them. An
     // `Arc<Vec<_>>` rather than `Arc<[_]>`: converting a vector into a shared slice copies it
-    // (2.5 MB on the demo floor, a tenth of a `plan` process's page faults).
+    // (2.5 MB on the demo floor; without the copies a `plan` process there has about 500 of
+    // its 3,600 page faults fewer).
     passable: Arc<Vec<bool>>,
     component: Arc<Vec<u32>>,
     /// Per cell, the moves the searches may take from it (see [`move_masks`]).
