@@ -111,8 +111,9 @@ fn octile_xy((ai, aj): (usize, usize), (bi, bj): (usize, usize)) -> u32 {
     (hi - lo) * STRAIGHT + lo * DIAGONAL
 }
 
-/// The column and row steps of [`moves`], in the same order.
-const MOVE_STEPS: [(isize, isize); 8] = [
+/// The column and row steps of [`moves`], in the same order (also the bit order of
+/// [`PlanningSpace::move_masks`]).
+pub(crate) const MOVE_STEPS: [(isize, isize); 8] = [
     (1, 0),
     (-1, 0),
     (0, 1),

@@ -493,17 +493,8 @@ mod tests {
     fn move_masks_are_the_passable_moves_without_corner_cutting() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        // (column, row) steps in the order of the bits.
-        let steps = [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (-1, 1),
-            (1, -1),
-            (-1, -1),
-        ];
+        // (column, row) steps in the order of the bits: the searches' move order.
+        let steps = crate::planning::search::MOVE_STEPS;
         for _ in 0..30 {
             let (w, h) = (rng.random_range(1..30_usize), rng.random_range(1..30_usize));
             let g = GridGeometry::new(w, h, 1.0, [0.0; 3]).unwrap();
