@@ -328,11 +328,7 @@ impl WaitAction {
             return 1.0;
         }
         let u = t - self.delay;
-        let g = match self.shape {
-            None => (-self.mu_w * u).exp(),
-            Some(alpha) => (1.0 + self.mu_w * u / alpha).powf(-alpha),
-        };
-        (1.0 - self.present) * g
+        (1.0 - self.present) * crate::model::found::mixture_survival(self.mu_w * u, self.shape)
     }
 
     /// Whether this wait is the paper's (occurrence layer: no delay, no one already there,

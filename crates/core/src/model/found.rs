@@ -763,6 +763,15 @@ impl FoundLayer {
 /// (1 + x/a)^(−a) would round to 1.
 pub const MAX_SHAPE: f64 = 1e12;
 
+/// The survival of the predictive waiting law at x = rate × time: (1 + x/a)^(−a) for a Gamma
+/// mixture of shape a, e^(−x) without one (its limit).
+pub fn mixture_survival(x: f64, shape: Option<f64>) -> f64 {
+    match shape {
+        Some(a) => (1.0 + x / a).powf(-a),
+        None => (-x).exp(),
+    }
+}
+
 /// Seconds over which [`WaitFound::score`] averages the chance of finding someone: a minute.
 pub const SCORE_HORIZON: f64 = 60.0;
 
@@ -836,11 +845,7 @@ impl WaitFound {
             return 1.0;
         }
         let x = self.rate_after_empty() * (t - tau);
-        let g = match self.finite_mixture_shape() {
-            Some(a) => (1.0 + x / a).powf(-a),
-            None => (-x).exp(),
-        };
-        (1.0 - self.present) * g
+        (1.0 - self.present) * mixture_survival(x, self.finite_mixture_shape())
     }
 
     /// The planner's ranking value of the cell: the constant rate that finds someone with the
