@@ -52,11 +52,11 @@ pub enum PlanError {
 #[derive(Debug, Clone)]
 pub struct PlanningSpace {
     geometry: GridGeometry,
+    passable: Vec<bool>,
     // Shared (cheap to clone) so that a lazily completed distance field can keep them. An
     // `Arc<Vec<_>>` rather than `Arc<[_]>`: converting a vector into a shared slice copies it
     // (2.5 MB on the demo floor; without the copies a `plan` process there has about 500 of
     // its 3,600 page faults fewer).
-    passable: Arc<Vec<bool>>,
     component: Arc<Vec<u32>>,
     /// Per cell, the moves the searches may take from it (see [`move_masks`]).
     moves: Arc<Vec<u8>>,
@@ -126,7 +126,7 @@ impl PlanningSpace {
         let moves = move_masks(w, h, &passable);
         Self {
             geometry,
-            passable: Arc::new(passable),
+            passable,
             component: Arc::new(component),
             moves: Arc::new(moves),
             robot_radius: radius,
