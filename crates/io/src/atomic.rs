@@ -53,6 +53,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Writes several files, each with [`write_atomic`], at the same time: one thread per file
+/// (the first on the calling thread), so that their `fsync`s overlap instead of queueing
+/// (about 0.7–1 ms each on this project's machines, a tenth of a small plan's run). The
+/// files' contents do not depend on the order; the error returned is the first in `files`'
+/// order, and files written before it stay (as with separate calls).
+///
+/// # Errors
+/// Any I/O error; the message names the file.
+pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> std::io::Result<()> {
+    let Some((&(first, first_bytes), rest)) = files.split_first() else {
+        return Ok(());
+    };
+    std::thread::scope(|s| {
+        let others: Vec<_> = rest
+            .iter()
+            .map(|&(path, bytes)| s.spawn(move || write_atomic(path, bytes)))
+            .collect();
+        let mut result = write_atomic(first, first_bytes);
+        for handle in others {
+            let r = handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            if result.is_ok() {
+                result = r;
+            }
+        }
+        result
+    })
+}
+
 /// Creates a folder and its parents, with the folder's name in the error.
 ///
 /// # Errors
@@ -339,6 +369,31 @@ mod tests {
         assert!(leftovers.is_empty());
         let err = write_atomic(&dir.path().join("missing/x.txt"), b"x").unwrap_err();
         assert!(err.to_string().contains("missing/x.txt"));
+    }
+
+    #[test]
+    fn several_files_at_once_write_them_all_and_report_the_first_error_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b, c) = (
+            dir.path().join("a.txt"),
+            dir.path().join("b.txt"),
+            dir.path().join("c.txt"),
+        );
+        write_atomic_all(&[]).unwrap();
+        write_atomic_all(&[(&a, b"one"), (&b, b"two"), (&c, b"three")]).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"one");
+        assert_eq!(std::fs::read(&b).unwrap(), b"two");
+        assert_eq!(std::fs::read(&c).unwrap(), b"three");
+        assert_eq!(listing(dir.path()), ["a.txt", "b.txt", "c.txt"]);
+        // Two files that cannot be written: the error names the first of them in the list,
+        // whichever thread fails first; the file that can be written is.
+        let (m1, m2) = (dir.path().join("m1/x.txt"), dir.path().join("m2/y.txt"));
+        for _ in 0..20 {
+            let err = write_atomic_all(&[(&a, b"four"), (&m1, b"x"), (&m2, b"y")]).unwrap_err();
+            assert!(err.to_string().contains("m1/x.txt"), "{err}");
+        }
+        assert_eq!(std::fs::read(&a).unwrap(), b"four");
+        assert_eq!(listing(dir.path()), ["a.txt", "b.txt", "c.txt"]);
     }
 
     fn listing(dir: &Path) -> Vec<String> {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use person_search_core::planner::Plan;
-use person_search_io::atomic::write_atomic;
+use person_search_io::atomic::write_atomic_all;
 use person_search_io::bt_xml::{ExportOptions, export, facing_yaws, write_tree};
 use person_search_io::plan_file::{InputsJson, plan_json};
 use person_search_report::plan_svg::{PlanPictureOptions, plan_picture};
@@ -92,11 +92,14 @@ impl PlanFiles {
     /// The names of the files [`PlanFiles::write`] writes.
     pub const NAMES: [&'static str; 3] = ["tree.xml", "plan.json", "plan.svg"];
 
-    /// Writes the files into `dir` (each atomically).
+    /// Writes the files into `dir` (each atomically, the three at once).
     pub fn write(&self, dir: &Path) -> Result<()> {
-        write_atomic(&dir.join("tree.xml"), &self.xml)?;
-        write_atomic(&dir.join("plan.json"), self.json.as_bytes())?;
-        write_atomic(&dir.join("plan.svg"), self.svg.as_bytes())?;
+        let [xml, json, svg] = Self::NAMES.map(|name| dir.join(name));
+        write_atomic_all(&[
+            (&xml, &self.xml),
+            (&json, self.json.as_bytes()),
+            (&svg, self.svg.as_bytes()),
+        ])?;
         Ok(())
     }
 }
