@@ -91,6 +91,9 @@ pub const MIN_SPEED: f64 = 1e-3;
 /// The fastest accepted robot speed v̄, in m/s (a service robot drives at most a few m/s; far
 /// beyond, the navigation hazard v̄/l_fail makes the chains' uniformization rates explode).
 pub const MAX_SPEED: f64 = 20.0;
+/// The largest accepted detection radius r, in metres (a person detector sees metres to tens
+/// of metres; far beyond, every disc sum covers the whole map and the numbers mean nothing).
+pub const MAX_DETECTION_RADIUS: f64 = 100.0;
 /// The shortest accepted mean distance between navigation failures l_fail, in metres.
 pub const MIN_L_FAIL: f64 = 0.1;
 
@@ -130,6 +133,12 @@ impl ActionParams {
             return Err(format!(
                 "confidence = {:?} (expected a number in ({min_conf:.4}, 1), paper §IV-A)",
                 self.confidence
+            ));
+        }
+        if self.detection_radius > MAX_DETECTION_RADIUS {
+            return Err(format!(
+                "detection_radius = {:?} (expected at most {MAX_DETECTION_RADIUS} m)",
+                self.detection_radius
             ));
         }
         if !(MIN_SPEED..=MAX_SPEED).contains(&self.speed) {

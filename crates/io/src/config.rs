@@ -194,6 +194,10 @@ pub enum ConfigError {
     },
 }
 
+/// The largest accepted robot radius, in metres (`[map] robot_radius`): a service robot is at
+/// most a few metres across, and the inflation's work grows with the radius squared.
+pub const MAX_ROBOT_RADIUS: f64 = 10.0;
+
 impl<S: SimulationSection> Config<S> {
     /// Checks every section.
     ///
@@ -201,9 +205,9 @@ impl<S: SimulationSection> Config<S> {
     /// A message naming the section and key.
     pub fn validate(&self) -> Result<(), String> {
         let r = self.map.robot_radius;
-        if !(r.is_finite() && r >= 0.0) {
+        if !(r.is_finite() && (0.0..=MAX_ROBOT_RADIUS).contains(&r)) {
             return Err(format!(
-                "[map] robot_radius = {r} (expected a number of metres >= 0)"
+                "[map] robot_radius = {r} (expected metres in [0, {MAX_ROBOT_RADIUS}])"
             ));
         }
         crate::bt_xml::check_frame_id(&self.map.frame_id)
@@ -211,6 +215,11 @@ impl<S: SimulationSection> Config<S> {
         self.model.validate().map_err(|e| format!("[model] {e}"))?;
         self.learn.validate().map_err(|e| format!("[learn] {e}"))?;
         self.found.validate().map_err(|e| format!("[found] {e}"))?;
+        // The action keys first, under their own section's name.
+        self.planner
+            .actions
+            .validate()
+            .map_err(|e| format!("[planner.actions] {e}"))?;
         self.planner
             .validate()
             .map_err(|e| format!("[planner] {e}"))?;
@@ -813,6 +822,12 @@ mod tests {
             ("[planner.actions]\nconfidence = 0.5\n", "confidence"),
             ("[planner.actions]\nt_max = 200.5\n", "t_max"),
             ("[map]\nrobot_radius = -1\n", "robot_radius"),
+            ("[map]\nrobot_radius = 10.5\n", "robot_radius"),
+            (
+                "[planner.actions]\ndetection_radius = 1e308\n",
+                "[planner.actions] detection_radius",
+            ),
+            ("[planner.actions]\nspeed = -1\n", "[planner.actions] speed"),
             ("[map]\nframe_id = \"a;b\"\n", "frame_id"),
             ("[model]\ncell_size = 0\n", "cell_size"),
             ("[learn]\nstep = -1\n", "step"),

@@ -256,7 +256,9 @@ impl<S: Sections> ConfigFlags<S> {
         let named = self
             .set
             .iter()
-            .filter(|(k, _)| k.section.split('.').next() == Some(section))
+            // "[planner.actions] speed …" names its own section; a "[planner] …" message may
+            // also name keys of the sections below it (a deadline against t_max).
+            .filter(|(k, _)| k.section == section || k.section.split('.').next() == Some(section))
             .filter_map(|(k, v)| {
                 rest.match_indices(k.key)
                     .map(|(at, _)| at)

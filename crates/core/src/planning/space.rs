@@ -88,7 +88,10 @@ impl PlanningSpace {
         }
         let g = *grid.geometry();
         let blocked: Vec<bool> = grid.cells().iter().map(|c| *c != Occupancy::Free).collect();
-        let r_cells = robot_radius / g.resolution();
+        // A disc wider than the grid's diagonal covers the grid from any cell, so a larger radius
+        // inflates exactly as the diagonal does (and a huge one neither overflows nor hangs).
+        let diagonal = (g.width() as f64).hypot(g.height() as f64);
+        let r_cells = (robot_radius / g.resolution()).min(diagonal + 1.0);
         let limit = r_cells * r_cells + 1e-9;
         let passable = if r_cells > 0.0 {
             inflate(g.width(), g.height(), &blocked, limit)
@@ -522,6 +525,28 @@ mod tests {
                     assert_eq!(s.move_masks()[k], want, "{w}x{h} cell ({i}, {j})");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_radius_beyond_the_grid_inflates_as_the_diagonal_does_and_huge_ones_do_not_fail() {
+        // 30 × 20 free cells of 0.1 m with one occupied cell off centre.
+        let geometry = GridGeometry::new(30, 20, 0.1, [0.0; 3]).unwrap();
+        let mut cells = vec![Occupancy::Free; geometry.len()];
+        cells[5 * 30 + 7] = Occupancy::Occupied;
+        let grid = OccupancyGrid::from_cells(geometry, cells).unwrap();
+        let passable = |r: f64| {
+            let s = PlanningSpace::new(&grid, r).unwrap();
+            (0..geometry.len()).filter(|&k| s.is_passable(k)).count()
+        };
+        assert!(passable(2.0) > 0);
+        assert_eq!(
+            passable(3.7),
+            0,
+            "3.7 m reaches every cell of the 3 m × 2 m grid"
+        );
+        for r in [1e3, 1e9, 1e20, f64::MAX] {
+            assert_eq!(passable(r), 0, "r = {r}");
         }
     }
 

@@ -127,6 +127,20 @@ impl SimParams {
                 return Err(format!("{name} = {v} (expected a number >= 0)"));
             }
         }
+        let min_l_fail = person_search_core::actions::MIN_L_FAIL;
+        if self.l_fail < min_l_fail {
+            return Err(format!(
+                "l_fail = {} (expected at least {min_l_fail} m, as the planner's)",
+                self.l_fail
+            ));
+        }
+        let max_radius = person_search_core::actions::MAX_DETECTION_RADIUS;
+        if self.detection_radius > max_radius {
+            return Err(format!(
+                "detection_radius = {} (expected at most {max_radius} m, as the planner's)",
+                self.detection_radius
+            ));
+        }
         let max_speed = person_search_core::actions::MAX_SPEED;
         if self.speed > max_speed {
             return Err(format!(
