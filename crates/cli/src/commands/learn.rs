@@ -114,6 +114,11 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         bail!("--tz and --{start_flag} cannot be combined: with --tz the logs' t is Unix time");
     }
     check_writable_file(&a.out)?;
+    let mut inputs: Vec<(&str, &Path)> = vec![("--tracks", &a.tracks)];
+    inputs.extend(a.poses.as_deref().map(|p| ("--poses", p)));
+    inputs.extend(a.map.as_deref().map(|p| ("--map", p)));
+    inputs.extend(a.config.as_deref().map(|p| ("--config", p)));
+    crate::shared::paths::check_out_is_not_input("--out", &a.out, &inputs)?;
     let mut tracks = read_tracks(&a.tracks, a.track_columns.as_deref())?;
     if let Some(c) = &clock {
         let local = c

@@ -191,6 +191,20 @@ pub fn from_tracks(a: &MapFromTracksArgs) -> Result<()> {
             a.out.display()
         );
     }
+    let image = a.out.with_extension("pgm");
+    if image == a.out {
+        bail!(
+            "--out {}: the map's image is written beside the YAML as STEM.pgm, so the YAML's \
+             name cannot end in .pgm (expected e.g. map.yaml)",
+            a.out.display()
+        );
+    }
+    for (flag, out) in [
+        ("--out", a.out.as_path()),
+        ("--out's image", image.as_path()),
+    ] {
+        crate::shared::paths::check_out_is_not_input(flag, out, &[("TRACKS", &a.tracks)])?;
+    }
     let points = crate::shared::logs::read_tracks(&a.tracks, a.track_columns.as_deref())?;
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,

@@ -411,6 +411,9 @@ fn query_table(file: &std::path::Path, out: &QueryOut, found: bool) -> String {
 
 /// Runs `model render`.
 pub fn render(a: &ModelRenderArgs) -> Result<()> {
+    let mut inputs: Vec<(&str, &std::path::Path)> = vec![("MODEL", &a.model)];
+    inputs.extend(a.map.as_deref().map(|p| ("--map", p)));
+    crate::shared::paths::check_out_is_not_input("--out", &a.out, &inputs)?;
     let (model, _) = read_model(&a.model)?;
     let map = a.map.as_deref().map(load_map).transpose()?;
     let bin = a.when.resolve_or_busiest(&model)?;
