@@ -930,3 +930,79 @@ fn hostile_kills_leave_the_old_or_the_new_demo() {
     let demo = |seed: &str| strings(&["demo", "--quick", "--seed", seed, "--out", s(&o)]);
     kill_test(dir.path(), &demo("1"), &demo("2"), 2, false, 3);
 }
+
+#[test]
+fn hostile_outputs_that_are_inputs_and_out_of_range_values_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, model, _) = inputs(dir.path());
+    let tracks = dir.path().join("tracks.csv");
+    std::fs::write(&tracks, "t,id,x,y\n0,1,1.0,1.0\n1,1,1.5,1.2\n2,1,2.0,1.4\n").unwrap();
+    let before = (
+        std::fs::read(&model).unwrap(),
+        std::fs::read(&tracks).unwrap(),
+    );
+    let pgm = dir.path().join("f.pgm");
+    let out = dir.path().join("out");
+    let plan = |extra: &[&'static str]| {
+        let mut v = vec![
+            "plan",
+            "--map",
+            s(&map),
+            "--model",
+            s(&model),
+            "--at",
+            "1.5,1.5",
+            "--out",
+            s(&out),
+        ];
+        v.extend_from_slice(extra);
+        v
+    };
+    assert_all_fail(&[
+        (
+            vec!["model", "render", s(&model), "--out", s(&model)],
+            vec!["--out", "same file as MODEL"],
+        ),
+        (
+            vec![
+                "learn",
+                "--static",
+                "--tracks",
+                s(&tracks),
+                "--out",
+                s(&tracks),
+            ],
+            vec!["--out", "same file as --tracks"],
+        ),
+        (
+            vec!["map", "from-tracks", s(&tracks), "--out", s(&tracks)],
+            vec!["--out", "same file as TRACKS"],
+        ),
+        (
+            vec!["map", "from-tracks", s(&tracks), "--out", s(&pgm)],
+            vec!["--out", "cannot end in .pgm"],
+        ),
+        (
+            plan(&["--robot-radius", "1e20"]),
+            vec!["robot_radius", "[0, 10]"],
+        ),
+        (
+            plan(&["--detection-radius", "1e308"]),
+            vec!["[planner.actions] detection_radius", "at most 100"],
+        ),
+        (plan(&["--speed", "-1"]), vec!["[planner.actions] speed"]),
+        (plan(&["--bin", "-1"]), vec!["'--bin"]),
+        (plan(&["--seed", "-1"]), vec!["'--seed"]),
+    ]);
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        before.0,
+        "the model is untouched"
+    );
+    assert_eq!(
+        std::fs::read(&tracks).unwrap(),
+        before.1,
+        "the tracks are untouched"
+    );
+    assert!(!out.exists() && !pgm.exists());
+}

@@ -63,10 +63,10 @@ pub struct AnalyzeArgs {
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub dt: f64,
     /// Number of Monte Carlo runs (montecarlo only).
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, allow_negative_numbers = true)]
     pub runs: usize,
     /// Monte Carlo seed (montecarlo only).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Print JSON instead of text.
     #[arg(long)]

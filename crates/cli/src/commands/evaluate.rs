@@ -29,10 +29,10 @@ pub struct EvaluateArgs {
     #[command(flatten)]
     pub when: BinChoice,
     /// Number of start poses.
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
     pub starts: usize,
     /// Seed of the start poses and of every plan.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Strategies to compare, comma-separated (default: all).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -47,7 +47,7 @@ pub struct EvaluateArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Output folder.
     #[arg(long)]

@@ -66,12 +66,12 @@ pub struct EthUcyArgs {
     pub out: PathBuf,
     /// Video frames per second (t = frame / fps). Default: inferred from the frame step
     /// (step / 0.4 s: 15 for eth, 25 for the others).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub fps: Option<f64>,
     /// Put the tracks into a map's frame: `DX,DY[,YAW]`, the dataset frame's pose in the map
     /// (x' = DX + cos YAW · x − sin YAW · y, y' = DY + sin YAW · x + cos YAW · y; metres,
     /// radians).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub transform: Option<String>,
 }
 
@@ -84,17 +84,17 @@ pub struct EdinburghArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Frames per second (t = frame / fps).
-    #[arg(long, default_value_t = 9.0)]
+    #[arg(long, default_value_t = 9.0, allow_negative_numbers = true)]
     pub fps: f64,
     /// Metres per pixel.
-    #[arg(long, default_value_t = 0.0247)]
+    #[arg(long, default_value_t = 0.0247, allow_negative_numbers = true)]
     pub pixel_size: f64,
     /// Image height in pixels (y is flipped: y_m = (height − y_px) · pixel size).
-    #[arg(long, default_value_t = 480.0)]
+    #[arg(long, default_value_t = 480.0, allow_negative_numbers = true)]
     pub image_height: f64,
     /// Put the tracks into a map's frame: `DX,DY[,YAW]`, the dataset frame's pose in the map
     /// (as for eth-ucy).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub transform: Option<String>,
 }
 
@@ -110,7 +110,7 @@ pub struct AtcGridArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Seconds of observation assumed behind each listed (cell, hour).
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub exposure: f64,
 }
 

@@ -37,7 +37,7 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value_t = StrategyArg::Psbt)]
     pub strategy: StrategyArg,
     /// Seed of the random choices (place sampling, rnd, the genetic algorithm).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Configuration file (TOML; `person-search config` prints the defaults).
     #[arg(long)]

@@ -77,10 +77,10 @@ pub struct TrialsArgs {
     #[arg(long)]
     pub places: Option<PathBuf>,
     /// Runs per strategy and help location.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, allow_negative_numbers = true)]
     pub runs: usize,
     /// Seed of the start times, plans, people and navigation failures.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Strategies, comma-separated (default: all eight).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -90,17 +90,17 @@ pub struct TrialsArgs {
     #[command(flatten)]
     pub when: BinChoice,
     /// Days the start times are spread over (the paper ran trials on five working days).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=366))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=366), allow_negative_numbers = true)]
     pub days: u32,
     /// Only start runs within these hours of the day, `HH:MM-HH:MM` (e.g. `08:00-18:00`);
     /// default: the whole start bin(s).
     #[arg(long)]
     pub hours: Option<String>,
     /// Replay: start every run this many seconds into the log (default: a random time).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub replay_offset: Option<f64>,
     /// Dwell time of the people of a model given to --truth, seconds.
-    #[arg(long, default_value_t = DEFAULT_DWELL)]
+    #[arg(long, default_value_t = DEFAULT_DWELL, allow_negative_numbers = true)]
     pub dwell: f64,
     /// Configuration file (TOML): map, planner and simulation parameters.
     #[arg(long)]
@@ -114,7 +114,7 @@ pub struct TrialsArgs {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub checkpoints: Option<Vec<String>>,
     /// Worker threads, 1 to 256 (default: all cores); results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Print the summary as JSON (schema `person-search/trials-summary/1`: the contents of
     /// table.json and calibration.json, the warnings and the run time) instead of the table.

@@ -25,13 +25,13 @@ pub struct WorldDemoArgs {
     #[arg(long, default_value = "person-search-world")]
     pub out: PathBuf,
     /// Working days the robot patrols (8:00-18:00 each; the paper trained on two).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=366))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=366), allow_negative_numbers = true)]
     pub days: u16,
     /// Seed of the world, the people and the robot (0 to 2^64 - 1).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Simulated days behind the expected rates in truth.json (0 leaves them out).
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u16).range(0..=1000))]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u16).range(0..=1000), allow_negative_numbers = true)]
     pub rate_days: u16,
 }
 

@@ -18,10 +18,10 @@ use crate::shared::parse::parse_time_of_day;
 #[group(multiple = false)]
 pub struct BinChoice {
     /// Time of day (HH:MM or HH:MM:SS, or seconds within the period); its bin is used.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub time: Option<String>,
     /// Time bin index.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub bin: Option<usize>,
 }
 

@@ -61,7 +61,7 @@ pub struct DemoArgs {
     #[arg(long)]
     pub quick: bool,
     /// Seed of the world, the plans, the evaluation and the trials.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Which layer of the model to plan on: auto (the found-person layer), found, occurrence
     /// (the paper's rates), for the plans, the evaluation and the trials.
