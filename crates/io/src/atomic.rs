@@ -12,7 +12,8 @@
 //! at once). Entries of `OUT` that the command does not write are kept: files are hard-linked
 //! into the new folder and folders recreated there with their files hard-linked, so the old set
 //! stays whole until the swap (a results folder a user put inside an output folder survives the
-//! next run; nothing is copied). After an
+//! next run; nothing is copied); an entry of an owned name but the other kind (a folder where
+//! a file is written) is refused, not replaced. After an
 //! error the staging folder is removed; after a kill (SIGKILL) it may stay, and the next command
 //! writing beside it deletes every `.NAME.staging-PID` and `.NAME.old-PID` whose process is gone.
 
@@ -139,7 +140,10 @@ fn process_alive(pid: u32) -> Option<bool> {
 
 impl OutputDir {
     /// Starts writing the folder `out`, whose top-level entries this command may write are
-    /// `owned` (file or folder names).
+    /// `owned`: file names, and folder names written with a trailing `/` (`"plans/"`). An
+    /// entry of `out` of an owned name but the other kind (a folder where the command writes
+    /// a file, or a file where it writes a folder) is refused rather than replaced: it is not
+    /// an earlier output of the command.
     ///
     /// # Errors
     /// `out` is not a folder name, exists and is not a folder (or is a symbolic link), or the
@@ -181,6 +185,22 @@ impl OutputDir {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(named(out, "cannot read", &e)),
         }
+        for own in owned {
+            let (entry, folder) = match own.strip_suffix('/') {
+                Some(n) => (n, true),
+                None => (*own, false),
+            };
+            if let Ok(m) = std::fs::symlink_metadata(out.join(entry))
+                && m.is_dir() != folder
+            {
+                return Err(invalid(format!(
+                    "holds {entry} as a {}, where this command writes a {} (move it away or \
+                     choose another output folder)",
+                    if m.is_dir() { "folder" } else { "file" },
+                    if folder { "folder" } else { "file" }
+                )));
+            }
+        }
         clean_stale(&parent, &name);
         let staging = parent.join(format!(".{name}{STAGING_TAG}{}", std::process::id()));
         if staging.exists() {
@@ -199,7 +219,10 @@ impl OutputDir {
             parent,
             name,
             staging,
-            owned: owned.iter().map(|s| (*s).to_string()).collect(),
+            owned: owned
+                .iter()
+                .map(|s| s.trim_end_matches('/').to_string())
+                .collect(),
             committed: false,
         })
     }
@@ -449,6 +472,23 @@ mod tests {
         assert_eq!(std::fs::read(out.join("sub/link")).unwrap(), b"kept");
         assert_eq!(listing(dir.path()), ["out"]);
         let e = OutputDir::begin(&out.join("a.txt"), &owned).unwrap_err();
+        assert!(e.to_string().contains("not a folder"), "{e}");
+        // A folder where a file is written, or a file where a folder is, is refused and kept.
+        std::fs::remove_file(out.join("a.txt")).unwrap();
+        std::fs::create_dir(out.join("a.txt")).unwrap();
+        std::fs::write(out.join("a.txt/important"), "keep").unwrap();
+        let e = OutputDir::begin(&out, &owned).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("holds a.txt as a folder, where this command writes a file"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read(out.join("a.txt/important")).unwrap(), b"keep");
+        std::fs::write(out.join("plans"), "mine").unwrap();
+        let e = OutputDir::begin(&out, &["plans/"]).unwrap_err();
+        assert!(e.to_string().contains("holds plans as a file"), "{e}");
+        assert_eq!(listing(dir.path()), ["out"]);
+        let e = OutputDir::begin(&out.join("notes.md"), &owned).unwrap_err();
         assert!(e.to_string().contains("not a folder"), "{e}");
     }
 

@@ -173,11 +173,11 @@ impl Stage {
 
 /// The top-level entries `demo` writes into `--out`.
 const NAMES: [&str; 7] = [
-    "world",
-    "model",
-    "plans",
-    "evaluation",
-    "trials",
+    "world/",
+    "model/",
+    "plans/",
+    "evaluation/",
+    "trials/",
     "demo.json",
     "index.html",
 ];
