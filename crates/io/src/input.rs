@@ -139,12 +139,21 @@ pub fn excerpt(text: &str) -> String {
 /// # Errors
 /// As [`read_limited`], and kind `InvalidData` when the file is not UTF-8.
 pub fn read_text_limited(path: &Path, kind: InputKind) -> io::Result<String> {
-    String::from_utf8(read_limited(path, kind)?).map_err(|_| {
+    let mut text = String::from_utf8(read_limited(path, kind)?).map_err(|_| {
         io::Error::new(
             io::ErrorKind::InvalidData,
-            "stream did not contain valid UTF-8",
+            format!(
+                "not UTF-8 text (expected a {}; a binary file, such as a map image given where \
+                 its YAML is asked for?)",
+                kind.name()
+            ),
         )
-    })
+    })?;
+    // A byte-order mark (written by some Windows editors) is not part of the text.
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
 }
 
 #[cfg(test)]
@@ -165,5 +174,17 @@ mod tests {
         assert!(e.to_string().contains("1 MiB limit for a map YAML"), "{e}");
         std::fs::write(&big, "ok").unwrap();
         assert_eq!(read_text_limited(&big, InputKind::MapYaml).unwrap(), "ok");
+        std::fs::write(&big, "\u{feff}{\"a\": 1}").unwrap();
+        assert_eq!(
+            read_text_limited(&big, InputKind::Model).unwrap(),
+            "{\"a\": 1}"
+        );
+        std::fs::write(&big, b"P5\n2 1\n255\n\xff\xfe").unwrap();
+        let e = read_text_limited(&big, InputKind::MapYaml).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("not UTF-8 text (expected a map YAML"),
+            "{e}"
+        );
     }
 }

@@ -290,6 +290,16 @@ fn corrupt_files_are_refused_naming_the_field() {
         ),
         (edit(&|v| v["schema"] = 7.into()), vec!["field `schema`"]),
         (
+            // Another kind of file (the demo's truth) is named by its schema, not by the
+            // first key a model lacks.
+            r#"{"schema": "person-search/truth/1", "areas": []}"#.into(),
+            vec![
+                "field `schema`",
+                "person-search/truth/1",
+                "person-search/model/2",
+            ],
+        ),
+        (
             edit(&|v| {
                 v.as_object_mut().unwrap().remove("schema");
             }),
@@ -387,6 +397,14 @@ fn corrupt_files_are_refused_naming_the_field() {
     }
     let err = read_model(Path::new("/nonexistent/m.json")).unwrap_err();
     assert!(matches!(err, ModelFileError::Io { .. }));
+    // A byte-order mark before the text is not part of it.
+    let dir = tempfile::tempdir().unwrap();
+    let bom = dir.path().join("bom.json");
+    std::fs::write(&bom, format!("\u{feff}{good}")).unwrap();
+    assert_eq!(
+        read_model(&bom).unwrap().0,
+        parse_model(&bom, &good).unwrap().0
+    );
 }
 
 /// `parse_model_bin` keeps exactly the chosen bin (bit for bit), the prior elsewhere, and
