@@ -99,9 +99,10 @@ pub struct TrialsArgs {
     /// Replay: start every run this many seconds into the log (default: a random time).
     #[arg(long, allow_negative_numbers = true)]
     pub replay_offset: Option<f64>,
-    /// Dwell time of the people of a model given to --truth, seconds.
-    #[arg(long, default_value_t = DEFAULT_DWELL, allow_negative_numbers = true)]
-    pub dwell: f64,
+    /// Dwell time of the people of a model given to --truth, seconds (default: 20; only with
+    /// a model as --truth).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dwell: Option<f64>,
     /// Configuration file (TOML): map, planner and simulation parameters.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -191,6 +192,13 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
             .and_then(|v| v.get("schema").and_then(|s| s.as_str()).map(str::to_owned));
         return match schema.as_deref() {
             Some(TRUTH_SCHEMA) => {
+                if let Some(d) = a.dwell {
+                    bail!(
+                        "--dwell {d}: applies to a model given as --truth; {} is a truth.json, \
+                         whose people stay as its areas say",
+                        path.display()
+                    );
+                }
                 let truth = parse_truth(path, &text)?;
                 let (p, q) = (truth.time.period, world.model.bins().period());
                 if (p - q).abs() > 1e-9 * q {
@@ -209,16 +217,17 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
             }
             Some(s) if is_model_schema(s) => {
                 let (model, _) = parse_model(path, &text)?;
-                let people = ModelPeople::new(&model, a.dwell, Some(sim.free_cells()));
+                let dwell = a.dwell.unwrap_or(DEFAULT_DWELL);
+                let people = ModelPeople::new(&model, dwell, Some(sim.free_cells()));
                 let rate = people.busiest_rate();
-                if !(rate <= MAX_MODEL_PEOPLE_RATE && rate * a.dwell <= MAX_MODEL_PEOPLE_PRESENT) {
+                if !(rate <= MAX_MODEL_PEOPLE_RATE && rate * dwell <= MAX_MODEL_PEOPLE_PRESENT) {
                     bail!(
                         "{}: as --truth its busiest time bin brings {rate:.4e} people per second, \
                          {:.4e} at once with --dwell {} (expected at most \
                          {MAX_MODEL_PEOPLE_RATE} per second and {MAX_MODEL_PEOPLE_PRESENT} at once)",
                         path.display(),
-                        rate * a.dwell,
-                        a.dwell
+                        rate * dwell,
+                        dwell
                     );
                 }
                 Ok((People::Model(people), warnings))
@@ -229,6 +238,9 @@ fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(Peo
                 path.display()
             ),
         };
+    }
+    if let Some(d) = a.dwell {
+        bail!("--dwell {d}: applies to a model given as --truth, which is not given");
     }
     if let Some(path) = &a.replay {
         let points = crate::shared::logs::read_tracks(path, a.track_columns.as_deref())?;
@@ -389,8 +401,10 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
         bail!("--runs {}: expected 1 to 1000000 runs", a.runs);
     }
     check_threads(a.threads)?;
-    if !(a.dwell.is_finite() && a.dwell > 0.0 && a.dwell <= 86_400.0) {
-        bail!("--dwell {}: expected seconds in (0, 86400]", a.dwell);
+    if let Some(d) = a.dwell
+        && !(d.is_finite() && d > 0.0 && d <= 86_400.0)
+    {
+        bail!("--dwell {d}: expected seconds in (0, 86400]");
     }
     let sim = SimParams {
         detection_radius: config.planner.actions.detection_radius,
