@@ -943,6 +943,13 @@ fn hostile_outputs_that_are_inputs_and_out_of_range_values_are_refused() {
     );
     let pgm = dir.path().join("f.pgm");
     let out = dir.path().join("out");
+    // The model moved 1 km away: it does not overlap the map.
+    let far = dir.path().join("far.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&String::from_utf8(before.0.clone()).unwrap()).unwrap();
+    v["grid"]["origin"] = serde_json::json!([1000.0, 1000.0, 0.0]);
+    std::fs::write(&far, v.to_string()).unwrap();
+    let svg = dir.path().join("far.svg");
     let plan = |extra: &[&'static str]| {
         let mut v = vec![
             "plan",
@@ -983,6 +990,18 @@ fn hostile_outputs_that_are_inputs_and_out_of_range_values_are_refused() {
             vec!["--out", "cannot end in .pgm"],
         ),
         (
+            vec![
+                "model",
+                "render",
+                s(&far),
+                "--map",
+                s(&map),
+                "--out",
+                s(&svg),
+            ],
+            vec!["--map", "do not overlap"],
+        ),
+        (
             plan(&["--robot-radius", "1e20"]),
             vec!["robot_radius", "[0, 10]"],
         ),
@@ -1004,5 +1023,5 @@ fn hostile_outputs_that_are_inputs_and_out_of_range_values_are_refused() {
         before.1,
         "the tracks are untouched"
     );
-    assert!(!out.exists() && !pgm.exists());
+    assert!(!out.exists() && !pgm.exists() && !svg.exists());
 }

@@ -416,6 +416,18 @@ pub fn render(a: &ModelRenderArgs) -> Result<()> {
     crate::shared::paths::check_out_is_not_input("--out", &a.out, &inputs)?;
     let (model, _) = read_model(&a.model)?;
     let map = a.map.as_deref().map(load_map).transpose()?;
+    if let (Some(m), Some(path)) = (&map, a.map.as_deref()) {
+        let (a0, a1) = m.grid.geometry().world_bounds();
+        let (b0, b1) = model.geometry().world_bounds();
+        if a1.x <= b0.x || b1.x <= a0.x || a1.y <= b0.y || b1.y <= a0.y {
+            bail!(
+                "--map {}: spans {a0}–{a1}, the model {} spans {b0}–{b1}: they do not overlap \
+                 (expected the map the model was learned on)",
+                path.display(),
+                a.model.display()
+            );
+        }
+    }
     let bin = a.when.resolve_or_busiest(&model)?;
     let b = model.bins();
     let title = format!(
