@@ -60,8 +60,41 @@ fn learn_query_info_render() {
         "--json",
     ]);
     assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(
+        !r.stderr.contains("robot poses lie outside"),
+        "{}",
+        r.stderr
+    );
     let summary: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(summary["stats"]["counted_events"], 4);
+    // Poses that jump off the map are learned from, with a warning that counts them.
+    let text = std::fs::read_to_string(&poses).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for line in lines.iter_mut().skip(1).take(3) {
+        let t = line.split(',').next().unwrap().to_string();
+        *line = format!("{t},-500,-500,0");
+    }
+    let jumped = dir.path().join("jumped.csv");
+    std::fs::write(&jumped, lines.join("\n") + "\n").unwrap();
+    let other = dir.path().join("other.json");
+    let r = run(&[
+        "learn",
+        "--map",
+        s(&map),
+        "--tracks",
+        s(&tracks),
+        "--poses",
+        s(&jumped),
+        "--out",
+        s(&other),
+    ]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    assert!(
+        r.stderr
+            .contains("3 of 6001 robot poses lie outside the map"),
+        "{}",
+        r.stderr
+    );
     assert_eq!(summary["grid"], serde_json::json!([20, 10]));
     // 600 s observed at 08:00: α = 1 + 4, β = 1 + 600.
     let r = run(&[

@@ -170,6 +170,21 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     let mut found_stats = None;
     let (stats, observer) = if let Some(poses_path) = &a.poses {
         let mut poses = read_poses(poses_path, a.pose_columns.as_deref())?;
+        if let Some(m) = &map {
+            let g = m.grid.geometry();
+            let outside = poses
+                .iter()
+                .filter(|p| g.index_of(Point::new(p.x, p.y)).is_none())
+                .count();
+            if outside > 0 {
+                eprintln!(
+                    "warning: {}: {outside} of {} robot poses lie outside the map (another frame, \
+                     or a localisation jump?); cells are watched from them as from any pose",
+                    poses_path.display(),
+                    poses.len()
+                );
+            }
+        }
         if let Some(c) = &clock {
             let local = c
                 .localise(&poses, &[])
