@@ -1012,6 +1012,10 @@ fn hostile_outputs_that_are_inputs_and_out_of_range_values_are_refused() {
         (plan(&["--speed", "-1"]), vec!["[planner.actions] speed"]),
         (plan(&["--bin", "-1"]), vec!["'--bin"]),
         (plan(&["--seed", "-1"]), vec!["'--seed"]),
+        (
+            plan(&["--places", "99999999999999999999"]),
+            vec!["--places", "is too large"],
+        ),
     ]);
     assert_eq!(
         std::fs::read(&model).unwrap(),

@@ -678,7 +678,12 @@ impl<S: SimulationSection> Config<S> {
             ),
             KeyKind::Integer => toml::Value::Integer(
                 text.parse::<u32>()
-                    .map_err(|_| format!("{text:?} is not a whole number >= 0"))?
+                    .map_err(|e| match e.kind() {
+                        std::num::IntErrorKind::PosOverflow => {
+                            format!("{text:?} is too large (expected at most {})", u32::MAX)
+                        }
+                        _ => format!("{text:?} is not a whole number >= 0"),
+                    })?
                     .into(),
             ),
             KeyKind::Text => toml::Value::String(text.to_string()),
