@@ -278,6 +278,15 @@ fn truncated_bags_fail_with_the_file_named() {
     // Not a bag at all, and an empty folder.
     let e = error_text(&dir().join("source_poses.csv"), &o);
     assert!(e.contains("not a ROS bag"), "{e}");
+    // Text named like an MCAP file: the magic bytes are named, not the decoder's words.
+    let text = std::fs::read(dir().join("source_poses.csv")).unwrap();
+    let fake = tmp.path().join("fake.mcap");
+    std::fs::write(&fake, &text[..text.len().min(4096)]).unwrap();
+    let e = error_text(&fake, &o);
+    assert!(
+        e.contains("fake.mcap") && e.contains("not an MCAP file"),
+        "{e}"
+    );
     let empty = tempfile::tempdir().unwrap();
     let e = error_text(empty.path(), &o);
     assert!(e.contains("not a ROS 2 bag"), "{e}");

@@ -90,6 +90,9 @@ fn mcap_reason(e: &mcap::McapError) -> String {
         mcap::McapError::UnexpectedEof => {
             "the file ends in the middle of a record (truncated?)".to_string()
         }
+        mcap::McapError::BadMagic => "not an MCAP file (expected it to begin with the MCAP \
+                                      magic bytes 0x89 \"MCAP0\\r\\n\")"
+            .to_string(),
         e => e.to_string(),
     }
 }
