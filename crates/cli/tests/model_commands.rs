@@ -124,6 +124,19 @@ fn learn_query_info_render() {
     assert_eq!(q["bins"].as_array().unwrap().len(), 24);
     assert_eq!(q["bins"][9]["observed"], false);
     assert_eq!(q["bins"][9]["admissible_rate"], 0.0);
+    // The found layer's chance of a find is shown only where it is observed (elsewhere the
+    // planner expects nobody, whatever the prior would say).
+    let f9 = &q["bins"][9]["found"];
+    assert_eq!(f9["observed"], false, "{f9}");
+    assert!(f9["p_found_60s"].is_null(), "{f9}");
+    for b in q["bins"].as_array().unwrap() {
+        let f = &b["found"];
+        assert_eq!(
+            f["observed"].as_bool(),
+            Some(!f["p_found_60s"].is_null()),
+            "{f}"
+        );
+    }
     // Without --json: a table, one row per bin (bin 8: α = 5, β = 601 s, observed).
     let r = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
     assert_eq!(r.code, Some(0), "{r:?}");

@@ -235,8 +235,9 @@ struct FoundQuery {
     arrival_rate: f64,
     /// The spread of the rates over time (squared coefficient of variation).
     time_dispersion: f64,
-    /// P(someone found within τ + 60 s of waiting), the posterior predictive.
-    p_found_60s: f64,
+    /// P(someone found within τ + 60 s of waiting), the posterior predictive; null where the
+    /// cell is unobserved (the planner then expects nobody there, whatever the prior says).
+    p_found_60s: Option<f64>,
     /// Search hazards per heading 0°, 45°, …, 315° (posterior means, per second; null where
     /// the heading is unobserved).
     search_rates: Vec<Option<f64>>,
@@ -313,7 +314,7 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
                     arrival_beta: w.beta,
                     arrival_rate: w.rate(),
                     time_dispersion: w.dispersion,
-                    p_found_60s: 1.0 - w.survival(tau + 60.0, tau),
+                    p_found_60s: w.observed.then(|| 1.0 - w.survival(tau + 60.0, tau)),
                     search_rates: (0..8)
                         .map(|d| {
                             let s = layer.search(cell, bin, d);
@@ -367,8 +368,9 @@ fn query_table(file: &std::path::Path, out: &QueryOut, found: bool) -> String {
     );
     if found {
         s.push_str(
-            "found layer: seconds the detection zone was watched, P(someone there on arrival), \
-             arrival rate (/s), P(found within τ + 60 s)\n",
+            "found layer: seconds the detection zone was watched, whether that is enough (obs), \
+             P(someone there on arrival), arrival rate (/s), P(found within τ + 60 s; – where \
+             unobserved: the planner expects nobody there)\n",
         );
     }
     let _ = write!(
@@ -379,8 +381,8 @@ fn query_table(file: &std::path::Path, out: &QueryOut, found: bool) -> String {
     if found {
         let _ = write!(
             s,
-            " {:>10} {:>7} {:>10} {:>8}",
-            "watched", "present", "arrival", "p(60 s)"
+            " {:>10} {:>4} {:>7} {:>10} {:>8}",
+            "watched", "obs", "present", "arrival", "p(60 s)"
         );
     }
     s.push('\n');
@@ -398,10 +400,18 @@ fn query_table(file: &std::path::Path, out: &QueryOut, found: bool) -> String {
             if q.observed { "yes" } else { "no" }
         );
         if let Some(f) = &q.found {
+            // Unobserved: the planner expects nobody there, so no chance is shown.
+            let p60 = f
+                .p_found_60s
+                .map_or_else(|| "–".to_string(), |p| format!("{p:.3}"));
             let _ = write!(
                 s,
-                " {:>10.0} {:>7.3} {:>10.3e} {:>8.3}",
-                f.wait_exposure, f.present, f.arrival_rate, f.p_found_60s
+                " {:>10.0} {:>4} {:>7.3} {:>10.3e} {:>8}",
+                f.wait_exposure,
+                if f.observed { "yes" } else { "no" },
+                f.present,
+                f.arrival_rate,
+                p60
             );
         }
         s.push('\n');
