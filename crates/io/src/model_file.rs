@@ -831,19 +831,17 @@ fn build_model(
     };
     // The schema first: another kind of file (a truth or plan JSON given as the model) is
     // named as such, not by the first of its keys a model lacks.
-    let check_schema = |raw: &str| {
-        let schema: serde_json::Value = parse(raw, "schema", "a string", &field_err)?;
-        if schema.as_str().is_some_and(is_model_schema) {
-            Ok(())
-        } else {
-            Err(ModelFileError::Schema {
-                file: file.to_path_buf(),
-                found: schema.to_string(),
-            })
-        }
-    };
-    if let Some(&raw) = top.get("schema") {
-        check_schema(raw)?;
+    let schema: Option<serde_json::Value> = top
+        .get("schema")
+        .map(|&raw| parse(raw, "schema", "a string", &field_err))
+        .transpose()?;
+    if let Some(s) = &schema
+        && !s.as_str().is_some_and(is_model_schema)
+    {
+        return Err(ModelFileError::Schema {
+            file: file.to_path_buf(),
+            found: s.to_string(),
+        });
     }
     if let Some(k) = top.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(field_err(
@@ -856,7 +854,7 @@ fn build_model(
             .copied()
             .ok_or_else(|| field_err(key, "missing".to_string()))
     };
-    let schema: serde_json::Value = parse(get("schema")?, "schema", "a string", &field_err)?;
+    let schema = schema.ok_or_else(|| field_err("schema", "missing".to_string()))?;
     let source: String = match top.get("source") {
         Some(&raw) => parse(raw, "source", "a string", &field_err)?,
         None => String::new(),
