@@ -57,8 +57,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Writes several files, each with [`write_atomic`], at the same time: one thread per file
 /// (the first on the calling thread), so that their `fsync`s overlap instead of queueing
 /// (about 0.7–1 ms each on this project's machines, a tenth of a small plan's run). The
-/// files' contents do not depend on the order; the error returned is the first in `files`'
-/// order, and files written before it stay (as with separate calls).
+/// files' contents do not depend on the order. On errors, every file that could be written is
+/// written, and the error returned is that of the first failing file in `files`' order.
 ///
 /// # Errors
 /// Any I/O error; the message names the file.
