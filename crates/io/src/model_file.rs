@@ -155,7 +155,8 @@ const KEYS: [&str; 10] = [
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFound {
-    params: FoundParams,
+    /// Read as an object first: every parameter must be present (see [`found_params`]).
+    params: serde_json::Map<String, serde_json::Value>,
     wait_n: Vec<Vec<f64>>,
     wait_present: Vec<Vec<f64>>,
     wait_exposure: Vec<Vec<f64>>,
@@ -352,6 +353,34 @@ fn push_found(s: &mut String, layer: &FoundLayer, cells: usize) {
     s.push_str("\n  }");
 }
 
+/// The `found.params` object: the parameters the layer was learned with. Every one must be
+/// present: `learn` writes them all, and a missing one would silently read as its default,
+/// which need not be what the counts were learned with (a layer counted with τ = 1 s read as
+/// τ = 3 s predicts other waits). The configuration's `[found]` section, by contrast, may
+/// leave keys at their defaults.
+fn found_params(
+    raw: serde_json::Map<String, serde_json::Value>,
+    err: &dyn Fn(&str, String) -> ModelFileError,
+) -> Result<FoundParams, ModelFileError> {
+    // The field names, from the type itself (an object: a struct of numbers).
+    let expected = serde_json::to_value(FoundParams::default())
+        .ok()
+        .and_then(|v| v.as_object().cloned())
+        .unwrap_or_default();
+    let names = || expected.keys().cloned().collect::<Vec<_>>().join(", ");
+    if let Some(missing) = expected.keys().find(|k| !raw.contains_key(*k)) {
+        return Err(err(
+            "found.params",
+            format!(
+                "has no `{missing}` (expected every parameter the layer was learned with: {})",
+                names()
+            ),
+        ));
+    }
+    serde_json::from_value(serde_json::Value::Object(raw))
+        .map_err(|e| err("found.params", format!("expected {{{}}}: {e}", names())))
+}
+
 /// Parses the `found` object of a model file.
 fn parse_found(
     raw: &str,
@@ -366,7 +395,8 @@ fn parse_found(
          wait_dispersion, search_dispersion[, local_shapes]}",
         err,
     )?;
-    f.params.validate().map_err(|e| {
+    let params = found_params(f.params, err)?;
+    params.validate().map_err(|e| {
         let field = match &e {
             ModelError::BadParam { name, .. } => format!("found.params.{name}"),
             _ => "found.params".to_string(),
@@ -441,7 +471,7 @@ fn parse_found(
         "values",
     )?;
     let mut layer = FoundLayer::from_counts(
-        f.params,
+        params,
         cells,
         bins,
         counts,

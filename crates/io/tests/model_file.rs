@@ -186,6 +186,19 @@ fn the_found_layer_round_trips_and_is_checked() {
             vec!["f.json", "found.params.confirm_time", "positive"],
         ),
         (
+            edit(&|v| {
+                v["found"]["params"]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("flicker");
+            }),
+            vec!["f.json", "found.params", "has no `flicker`", "confirm_time"],
+        ),
+        (
+            edit(&|v| v["found"]["params"]["tau"] = 3.into()),
+            vec!["f.json", "found.params", "unknown field `tau`"],
+        ),
+        (
             edit(&|v| v["found"]["wait_dispersion"] = serde_json::json!([0, 0])),
             vec!["f.json", "found.wait_dispersion", "expected 4"],
         ),
