@@ -524,8 +524,9 @@ impl SearchAction {
     /// The search along `polyline` on the found-person layer: the per-step rates are the
     /// hazards of the (cell, heading) the robot drives through, from the posterior predictive
     /// of each (cell, heading)'s Gamma posterior (a (cell, heading) driven through for T
-    /// seconds before contributes α/Δt·ln((β + T + Δt)/(β + T)) in the next step); unobserved
-    /// ones contribute 0.
+    /// seconds before contributes α/Δt·ln((β + T + Δt)/(β + T)) in the next step); a heading
+    /// not observed takes the cell's nearest observed headings' posterior
+    /// ([`FoundField::search_at`]), and a cell with none contributes 0.
     pub fn found(
         from: usize,
         to: usize,

@@ -924,14 +924,53 @@ impl FoundField {
         w.observed.then_some(w)
     }
 
-    /// The search posterior at `p` for a robot heading `yaw` (radians, map frame), when that
-    /// (cell, heading) is observed.
+    /// The search posterior at `p` for a robot heading `yaw` (radians, map frame): that
+    /// (cell, heading)'s when it is observed, else [`Self::nearest_heading`]'s; `None` when no
+    /// heading of the cell is observed (a cell never watched expects nobody, as for waits).
     pub fn search_at(&self, p: Point, yaw: f64) -> Option<SearchFound> {
-        let g = self.geometry();
-        let k = g.index_of(p)?;
-        let d = heading_index(g.frame().yaw_to_local(yaw));
+        let (k, d) = self.key(p, yaw)?;
         let s = self.search[k][d];
-        s.observed.then_some(s)
+        if s.observed {
+            Some(s)
+        } else {
+            self.nearest_heading(k, d)
+        }
+    }
+
+    /// For a (cell, heading) not observed: the posterior of the cell's observed headings
+    /// nearest in angle to `d` (the mean of the two at ±45° when both are, …), marked observed.
+    /// A virtual pass is usable only when every cell it crosses was watched, so near walls and
+    /// furniture some headings of a watched cell have no passes; its people are still there
+    /// for a robot that drives through it in that heading, and the nearest headings see them
+    /// with the most similar relative motion. Without this the hazard was 0 there: a search
+    /// from the demo's cafeteria help location along a diagonal (greedy-to-the-maximum, 200
+    /// runs) was predicted to find someone by 50 s with 0.16, against 0.55 realised.
+    fn nearest_heading(&self, k: usize, d: usize) -> Option<SearchFound> {
+        let row = &self.search[k];
+        (1..=HEADINGS / 2).find_map(|step| {
+            let mut sum = (0.0, 0.0, 0.0, 0usize);
+            for h in [(d + step) % HEADINGS, (d + HEADINGS - step) % HEADINGS] {
+                let s = row[h];
+                // At step HEADINGS/2 both are the opposite heading: count it once.
+                if s.observed && !(sum.3 == 1 && step == HEADINGS / 2) {
+                    sum = (
+                        sum.0 + s.alpha,
+                        sum.1 + s.beta,
+                        sum.2 + s.exposure,
+                        sum.3 + 1,
+                    );
+                }
+            }
+            (sum.3 > 0).then(|| {
+                let n = sum.3 as f64;
+                SearchFound {
+                    alpha: sum.0 / n,
+                    beta: sum.1 / n,
+                    exposure: sum.2 / n,
+                    observed: true,
+                }
+            })
+        })
     }
 
     /// The search posterior of cell `k` and heading `d` (any observation state).
@@ -1109,5 +1148,50 @@ mod tests {
         assert!(a > 1.0 && a < 2.5, "{a}");
         // A cell with nothing in 1000 s is then far below the pooled mean.
         assert!(layer.wait(1, 0).rate() < 0.003);
+    }
+
+    #[test]
+    fn an_unobserved_heading_takes_the_nearest_observed_headings_of_its_cell() {
+        let g = GridGeometry::new(2, 1, 1.0, [0.0; 3]).unwrap();
+        let mut counts = vec![FoundCounts::default(); 2];
+        // Cell 0: heading 0 (east) watched for 100 s with 5 finds, heading 2 (north) for
+        // 300 s with 3, the rest never. Cell 1: nothing.
+        counts[0].search_exposure[0] = 100.0;
+        counts[0].search_n[0] = 5.0;
+        counts[0].search_exposure[2] = 300.0;
+        counts[0].search_n[2] = 3.0;
+        let layer =
+            FoundLayer::from_counts(FoundParams::default(), 2, 1, counts, vec![0.0], vec![0.0])
+                .unwrap();
+        let field = layer.field(g, 0);
+        let at = |x: f64, deg: f64| field.search_at(Point::new(x, 0.5), deg.to_radians());
+        let east = layer.search(0, 0, 0);
+        let north = layer.search(0, 0, 2);
+        // Observed headings are their own.
+        assert_eq!(at(0.5, 0.0), Some(east));
+        assert_eq!(at(0.5, 90.0), Some(north));
+        // −45° (heading 7) is next to east only; 45° (heading 1) lies between the two, and so
+        // (135° from each) does 225°: their mean.
+        assert_eq!(at(0.5, -45.0), Some(east));
+        assert_eq!(at(0.5, 225.0), at(0.5, 45.0));
+        let between = at(0.5, 45.0).unwrap();
+        assert!(between.observed);
+        assert!((between.alpha - 0.5 * (east.alpha + north.alpha)).abs() < 1e-12);
+        assert!((between.beta - 0.5 * (east.beta + north.beta)).abs() < 1e-12);
+        // West (heading 4) is 90° from north, 180° from east: north's.
+        assert_eq!(at(0.5, 180.0), Some(north));
+        // A cell with no observed heading expects nobody.
+        assert_eq!(at(1.5, 0.0), None);
+        // Only heading 0 observed: its opposite (180°) is 180° away on both sides, once.
+        let mut only = vec![FoundCounts::default(); 2];
+        only[0].search_exposure[0] = 100.0;
+        let layer =
+            FoundLayer::from_counts(FoundParams::default(), 2, 1, only, vec![0.0], vec![0.0])
+                .unwrap();
+        let field = layer.field(g, 0);
+        let west = field
+            .search_at(Point::new(0.5, 0.5), std::f64::consts::PI)
+            .unwrap();
+        assert_eq!(west, layer.search(0, 0, 0));
     }
 }
