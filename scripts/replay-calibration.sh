@@ -86,8 +86,11 @@ BIN=$TARGET/release/person-search
 PLACES=$TARGET/release/examples/replay_places
 POOL=$TARGET/release/examples/pool_calibration
 
-# Learning configuration: no stitching of track breaks (if this version has the key).
-if "$BIN" config | grep -q '^join_gap'; then
+# Learning configuration: the simulator's success rule exactly (if this version has the keys):
+# no stitching of track breaks, and no bridging of moments out of view.
+if "$BIN" config | grep -q '^flicker'; then
+    printf '[found]\njoin_gap = 0.0\nflicker = 0.0\n' > "$OUT/replay.toml"
+elif "$BIN" config | grep -q '^join_gap'; then
     printf '[found]\njoin_gap = 0.0\n' > "$OUT/replay.toml"
 else
     echo "warning: no [found] join_gap in \`person-search config\`; learning with the defaults" >&2
