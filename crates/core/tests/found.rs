@@ -468,3 +468,78 @@ fn local_prior_shapes_are_cross_fitted_because_neighbours_count_the_same_people(
         "cross-fitted shape {cross}, truth {a_true}"
     );
 }
+
+/// The search hazard does not depend on the model's cell size: one sitter at a time, 200 s at
+/// a random place of the hall, and the learned eastward hazard summed over the plane,
+/// Σ_c λ_c·cell², against its continuous value (the share of time someone sits there, 0.8,
+/// times v̄ times the width of the band in which a passing robot sees a sitter for τ,
+/// 2·√(r² − (v̄τ/2)²)). With a closed counting window a find on the sample at the boundary of
+/// two cells' passes counted for both whenever that boundary fell on the 0.2 s sample grid
+/// (0.5 m cells: 6/5 of the truth).
+#[test]
+fn the_search_hazard_does_not_depend_on_the_cell_size() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut tr = Vec::new();
+    let sitters = 60u64;
+    for v in 0..sitters {
+        let t0 = 50.0 + 250.0 * v as f64;
+        let (x, y) = (
+            10.0 + 10.0 * rng.random::<f64>(),
+            4.0 + 4.0 * rng.random::<f64>(),
+        );
+        let mut s = (t0 * 5.0f64).ceil() / 5.0;
+        while s <= t0 + 200.0 {
+            tr.push(TrackPoint {
+                t: s,
+                track: v + 1,
+                x,
+                y,
+            });
+            s += 0.2;
+        }
+    }
+    tr.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
+    let span = 50.0 + 250.0 * sitters as f64;
+    let truth = 0.8 * 0.5 * 2.0 * (4.0f64 - 0.75f64 * 0.75).sqrt();
+    let grid = hall();
+    let sight = Sightlines::new(&grid, Sight::Walls);
+    for cell in [1.0, 0.7, 0.5] {
+        let params = ModelParams {
+            bin_length: 86_400.0,
+            cell_size: cell,
+            ..ModelParams::default()
+        };
+        let mut m = PeopleModel::over_map(&grid, &params).unwrap();
+        let free = free_cells(&grid, m.geometry());
+        let f = FoundParams {
+            join_gap: 0.0,
+            ..FoundParams::default()
+        };
+        learn_found_static(
+            &mut m,
+            &sight,
+            &free,
+            &tr,
+            Some((0.0, span)),
+            &LearnParams::default(),
+            &f,
+        )
+        .unwrap();
+        let layer = m.found().unwrap();
+        let integral: f64 = (0..m.geometry().len())
+            .map(|k| {
+                let x = layer.at(k, 0);
+                if x.search_exposure[0] > 0.0 {
+                    x.search_n[0] / x.search_exposure[0] * cell * cell
+                } else {
+                    0.0
+                }
+            })
+            .sum();
+        let ratio = integral / truth;
+        assert!(
+            (0.93..=1.05).contains(&ratio),
+            "cell {cell} m: Σλ·cell² = {integral:.3} against {truth:.3} (ratio {ratio:.3})"
+        );
+    }
+}

@@ -622,14 +622,18 @@ fn count(
             let mut cands: Vec<usize> = Vec::new();
             {
                 let (ta, tb) = (tr.first as f64 * dt, tr.last() as f64 * dt);
-                // Passes whose counting window [u_c − h, u_c + h] overlaps the track.
+                // Passes whose counting window [u_c − h, u_c + h) overlaps the track. The
+                // window is half open: a pass adds 2h seconds of exposure, and a find on a
+                // sample exactly at u_c + h belongs to the next cell's pass (with a closed
+                // window both counted it, whenever u_c ± h fell on the sample grid: search
+                // hazards 6/5 of the truth with 0.5 m cells).
                 let k_lo = step_of(ta - h - 0.5 * ds);
                 let k_hi = step_of(tb + h);
                 for k in k_lo..=k_hi {
                     let uc = (k as f64 + 0.5) * ds;
                     let (m_lo, m_hi) = (
                         ((uc - big_h) / dt).ceil() as i64,
-                        ((uc + h) / dt).floor() as i64,
+                        ((uc + h) / dt - 1e-9).ceil() as i64 - 1,
                     );
                     cands.clear();
                     let (c_lo, c_hi) = (((uc - h) / dt).ceil() as i64, m_hi);
@@ -731,41 +735,99 @@ fn count(
 /// variance d, the counts vary between pieces by d·m² beyond Poisson (see [`spread_term`]; 0
 /// when the data show no extra spread). Waits and searches share the factor.
 fn dispersion(watches: &[(usize, usize, f64, f64)], bins: usize) -> Vec<f64> {
-    let mut totals: HashMap<(usize, usize), (f64, f64)> = HashMap::new();
+    // Per (cell, bin): people, seconds and squared seconds over all its pieces.
+    let mut totals: HashMap<(usize, usize), Totals> = HashMap::new();
     for &(c, b, n, e) in watches {
-        let t = totals.entry((c, b)).or_insert((0.0, 0.0));
-        t.0 += n;
-        t.1 += e;
+        let t = totals.entry((c, b)).or_default();
+        t.n += n;
+        t.e += e;
+        t.e2 += e * e;
     }
-    let mut acc = vec![(0.0, 0.0); bins];
+    let mut terms: Vec<Vec<SpreadTerm>> = vec![Vec::new(); bins];
     for &(c, b, n, e) in watches {
-        let (tn, te) = totals[&(c, b)];
-        spread_term(&mut acc[b], n, e, tn, te);
+        terms[b].extend(spread_term(n, e, totals[&(c, b)]));
     }
-    acc.iter()
-        .map(|&(a, d)| {
-            if d > 0.0 {
-                (a / d).clamp(0.0, 100.0)
-            } else {
-                0.0
-            }
-        })
-        .collect()
+    terms.iter().map(|t| solve_spread(t)).collect()
 }
 
-/// Adds one watch (n events in e seconds, of a cell with `total_n` in `total_e`) to the
-/// method-of-moments sums of the spread: with the leave-one-out expectation
-/// m = (N − n)·e/(E − e), E[(n − m)²] = Var n + Var m = m + d·m² + m·e/(E − e) (to first
-/// order), so Σ((n − m)² − m − m·e/(E − e)) / Σ m² estimates d without the downward bias of
-/// fitting the cell's rate to the same watch.
-fn spread_term(acc: &mut (f64, f64), n: f64, e: f64, total_n: f64, total_e: f64) {
-    let rest = total_e - e;
-    if rest <= 0.0 || e <= 0.0 || total_n - n <= 0.0 {
-        return;
+/// The sums over all pieces of one (cell, bin) that [`spread_term`] leaves one piece out of.
+#[derive(Debug, Clone, Copy, Default)]
+struct Totals {
+    /// People who came into view.
+    n: f64,
+    /// Seconds watched.
+    e: f64,
+    /// Σ of the pieces' squared seconds.
+    e2: f64,
+}
+
+/// One piece's part of the moment equation of the spread (see [`spread_term`]).
+#[derive(Debug, Clone, Copy)]
+struct SpreadTerm {
+    /// (n − m)² − m − m·r: estimates d·(λe)²·(1 + s).
+    excess: f64,
+    /// m² − m·r: estimates (λe)²·(1 + d·s).
+    scale: f64,
+    /// s = S/(E − e)².
+    s: f64,
+}
+
+/// One piece (n people in e seconds, of a cell with the totals `t`). With the cell's rate λ,
+/// a time factor Z of mean 1 and variance d per piece, the leave-one-out expectation
+/// m = (N − n)·e/(E − e) of λe, r = e/(E − e) and s = S/(E − e)² (S: the other pieces' squared
+/// seconds, whose own factors make m vary too):
+///
+///   E[(n − m)²] = Var n + Var m = λe + d(λe)² + λe·r + d(λe)²·s,
+///   E[m²]       = (λe)² + Var m = (λe)²·(1 + d·s) + λe·r.
+///
+/// So (n − m)² − m − m·r estimates d(λe)²(1 + s) and m² − m·r estimates (λe)²(1 + d·s),
+/// without the downward bias of fitting the cell's rate to the same piece nor the upward one of
+/// taking m as exact (by K/(K − 1) for K equal pieces: 2 on a six-minute log cut in two).
+/// `None` for a piece with nothing to compare against.
+fn spread_term(n: f64, e: f64, t: Totals) -> Option<SpreadTerm> {
+    let rest = t.e - e;
+    if rest <= 0.0 || e <= 0.0 || t.n - n <= 0.0 {
+        return None;
     }
-    let m = (total_n - n) * e / rest;
-    acc.0 += (n - m).powi(2) - m - m * e / rest;
-    acc.1 += m * m;
+    let r = e / rest;
+    let m = (t.n - n) * r;
+    Some(SpreadTerm {
+        excess: (n - m).powi(2) - m - m * r,
+        scale: m * m - m * r,
+        s: (t.e2 - e * e).max(0.0) / (rest * rest),
+    })
+}
+
+/// The d in [0, 100] that solves Σ excess = d · Σ scale·(1 + s)/(1 + d·s) (the moment
+/// equations of [`spread_term`] summed over the pieces), by bisection (the right side grows
+/// with d); 0 when the data show no extra spread.
+fn solve_spread(terms: &[SpreadTerm]) -> f64 {
+    const MAX: f64 = 100.0;
+    let excess: f64 = terms.iter().map(|t| t.excess).sum();
+    let implied = |d: f64| -> f64 {
+        d * terms
+            .iter()
+            .map(|t| t.scale * (1.0 + t.s) / (1.0 + d * t.s))
+            .sum::<f64>()
+    };
+    let at_max = implied(MAX);
+    // Also 0 for NaN sums (no finite data), as for no extra spread.
+    if excess.is_nan() || excess <= 0.0 || at_max.is_nan() || at_max <= 0.0 {
+        return 0.0;
+    }
+    if at_max <= excess {
+        return MAX;
+    }
+    let (mut lo, mut hi) = (0.0, MAX);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if implied(mid) < excess {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The unit vector of heading `d` in the world frame of grid `g` (headings are in the grid's
@@ -792,5 +854,52 @@ fn add_span(lo: f64, hi: f64, ds: f64, mut add: impl FnMut(i64, f64)) {
             break;
         }
         k += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A Poisson draw by inversion (small means).
+    fn poisson(rng: &mut ChaCha8Rng, mean: f64) -> f64 {
+        let (mut k, mut p) = (0.0, (-mean).exp());
+        let mut cum = p;
+        let u: f64 = rng.random();
+        while u > cum {
+            k += 1.0;
+            p *= mean / k;
+            cum += p;
+        }
+        k
+    }
+
+    /// The spread of a known time factor is recovered from few pieces per cell: a six- or
+    /// twelve-minute log cut into two or three pieces, as the replayed camera logs are. Before
+    /// the variance of the leave-one-out expectation was counted, the estimate was about
+    /// K/(K − 1) times the truth (2 × with two pieces).
+    #[test]
+    fn the_spread_of_the_time_factor_is_unbiased_with_two_or_three_pieces() {
+        let d = 0.25;
+        for pieces in [2usize, 3] {
+            let mut rng = ChaCha8Rng::seed_from_u64(7 + pieces as u64);
+            let mut watches = Vec::new();
+            for cell in 0..4000 {
+                let lambda = 0.01 + 0.02 * (cell % 5) as f64;
+                for _ in 0..pieces {
+                    // A factor of mean 1 and variance d: 1 ± √d.
+                    let z = if rng.random::<bool>() { 1.5 } else { 0.5 };
+                    let e = 300.0;
+                    watches.push((cell, 0, poisson(&mut rng, lambda * z * e), e));
+                }
+            }
+            let got = dispersion(&watches, 1)[0];
+            assert!(
+                (got - d).abs() < 0.03,
+                "{pieces} pieces: d = {got}, truth {d}"
+            );
+        }
     }
 }
