@@ -420,6 +420,21 @@ fn trials_with_model_people_write_consistent_deterministic_files() {
         std::fs::read(a.join("runs.csv")).unwrap(),
         std::fs::read(c.join("runs.csv")).unwrap()
     );
+    // A simulated robot unlike the one planned for is named, key by key, in the printed
+    // summary and in the files.
+    let cfg = tmp.path().join("sim.toml");
+    std::fs::write(&cfg, "[simulation]\nspeed = 0.7\nl_fail = 50\n").unwrap();
+    let d = tmp.path().join("d");
+    let r = go_with("1", &d, &["--config", s(&cfg)]);
+    assert_eq!(r.code, Some(0), "{r:?}");
+    let table = std::fs::read_to_string(d.join("table.md")).unwrap();
+    for piece in [
+        "[simulation] speed = 0.7 m/s, but the plans assume [planner.actions] speed = 0.5 m/s",
+        "[simulation] l_fail = 50 m, but the plans assume [planner.actions] l_fail = 100 m",
+    ] {
+        assert!(r.stdout.contains(piece), "{piece:?} not in {}", r.stdout);
+        assert!(table.contains(piece), "{piece:?} not in table.md");
+    }
 }
 
 #[test]

@@ -182,6 +182,68 @@ fn parse_places(a: &TrialsArgs) -> Result<Vec<HelpPlace>> {
 }
 
 /// The simulated people from --truth / --replay / --calibration.
+/// One warning for each way the simulated robot differs from the robot the plans are made
+/// for: the detection radius is shared, but `[simulation]` has its own speed, navigation
+/// failures, confirmation time, field of view and sight rule, and the found-person layer was
+/// learned with a confirmation time, a 360° view and walls blocking the view. The predictions
+/// then describe another robot than the one simulated, and the calibration compares the two.
+fn mismatch_warnings(
+    sim: &SimParams,
+    actions: &person_search_core::actions::ActionParams,
+    world: &World,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let also = "the predictions describe another robot than the one simulated";
+    if sim.speed != actions.speed {
+        out.push(format!(
+            "[simulation] speed = {} m/s, but the plans assume [planner.actions] speed = {} \
+             m/s: {also}",
+            sim.speed, actions.speed
+        ));
+    }
+    if sim.l_fail != actions.l_fail {
+        out.push(format!(
+            "[simulation] l_fail = {} m, but the plans assume [planner.actions] l_fail = {} m: \
+             {also}",
+            sim.l_fail, actions.l_fail
+        ));
+    }
+    let found = matches!(
+        world.rates,
+        person_search_core::planner::PlanRates::Found(_)
+    )
+    .then(|| world.model.found())
+    .flatten();
+    if let Some(layer) = found {
+        let p = layer.params();
+        if sim.confirm_time != p.confirm_time {
+            out.push(format!(
+                "[simulation] confirm_time = {} s, but the model's found-person layer was \
+                 learned with confirm_time = {} s (found.params): {also}",
+                sim.confirm_time, p.confirm_time
+            ));
+        }
+        if sim.fov_deg < 360.0 {
+            out.push(format!(
+                "[simulation] fov_deg = {}, but the found-person layer is learned for a 360° \
+                 view: {also}",
+                sim.fov_deg
+            ));
+        }
+        if sim.sight != person_search_core::sight::Sight::Walls {
+            out.push(format!(
+                "[simulation] sight = \"{}\", but the found-person layer is learned with \
+                 walls blocking the view (\"walls\"): {also}",
+                match sim.sight {
+                    person_search_core::sight::Sight::All => "all",
+                    _ => "none",
+                }
+            ));
+        }
+    }
+    out
+}
+
 fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(People, Vec<String>)> {
     let mut warnings = Vec::new();
     if let Some(path) = &a.truth {
@@ -437,6 +499,7 @@ pub fn execute(a: &TrialsArgs) -> Result<TrialsDone> {
     };
     let sim_world = SimWorld::new(&world.map.grid, &world.space, sim.sight);
     let (people, mut warnings) = load_people(a, &world, &sim_world)?;
+    warnings.extend(mismatch_warnings(&sim, actions, &world));
     let window = a.hours.as_deref().map(parse_hours).transpose()?;
     let params = TrialParams {
         runs: a.runs,
