@@ -495,7 +495,7 @@ fn psbt_opt_plans_record_their_objective_and_bad_objectives_fail_cleanly() {
             opt["deadline"],
             deadline.map_or(200.0, |d| d.parse().unwrap())
         );
-        assert_eq!(opt["budget"], 1500);
+        assert_eq!(opt["budget"], 3000);
         assert!(opt["trees_scored"].as_u64().unwrap() >= 1);
         assert!(opt["improvement"].as_f64().unwrap() >= -1e-9, "{opt}");
     }

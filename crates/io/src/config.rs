@@ -35,8 +35,8 @@
 //! tsp = "auto"              # "auto" | "exact" | "ga"
 //! objective = "time"        # psbt-opt: "time" | "p-success" | "deadline"
 //! # deadline = 200.0        # s, of objective = "deadline" (default t_max)
-//! opt_budget = 1500         # psbt-opt: most trees scored (deterministic)
-//! opt_places = 4            # psbt-opt: candidate places beyond PSBT's n
+//! opt_budget = 3000         # psbt-opt: most trees scored (deterministic)
+//! opt_places = 8            # psbt-opt: candidate places beyond PSBT's n
 //!
 //! [planner.actions]
 //! detection_radius = 2.0    # m

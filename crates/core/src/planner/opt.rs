@@ -53,7 +53,7 @@ pub const WAIT_LADDER: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
 /// The ladder entry of the place's own T′.
 const BASE_LEVEL: u8 = 1;
 /// Default budget: trees scored.
-pub const DEFAULT_BUDGET: usize = 1500;
+pub const DEFAULT_BUDGET: usize = 3000;
 /// Largest budget accepted.
 pub const MAX_BUDGET: usize = 10_000_000;
 /// Most extra places beyond PSBT's n.

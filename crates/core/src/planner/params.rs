@@ -289,9 +289,9 @@ pub struct PlannerParams {
     /// The deadline D of the `deadline` objective, in seconds (default: t_max).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub deadline: Option<f64>,
-    /// `psbt-opt`'s budget: the most trees it scores (deterministic; default 1500).
+    /// `psbt-opt`'s budget: the most trees it scores (deterministic; default 3000).
     pub opt_budget: usize,
-    /// `psbt-opt`'s extra candidate places beyond PSBT's n (default 4).
+    /// `psbt-opt`'s extra candidate places beyond PSBT's n (default 8).
     pub opt_places: usize,
     /// Genetic-algorithm parameters for `tsp = ga`.
     #[serde(skip)]
@@ -311,7 +311,7 @@ impl Default for PlannerParams {
             objective: opt::Objective::default(),
             deadline: None,
             opt_budget: opt::DEFAULT_BUDGET,
-            opt_places: 4,
+            opt_places: 8,
             ga: GaParams::default(),
         }
     }
