@@ -75,6 +75,14 @@ fn check_outputs(dir: &Path, runs: usize, places: usize, strategies: usize) -> s
         assert_eq!(tr["successes"], ok.len());
         let p = tr["p_success"].as_f64().unwrap();
         assert!((p - ok.len() as f64 / runs as f64).abs() < 1e-12);
+        // Back by t_max: what p̄_s,T(t_max) predicts (runs.csv rounds t_r to milliseconds).
+        let t_max = table["t_max"].as_f64().unwrap();
+        let by = ok.iter().filter(|&&t| t <= t_max + 1e-3).count();
+        let p_by = tr["p_success_by_t_max"].as_f64().unwrap();
+        assert!(
+            (p_by - by as f64 / runs as f64).abs() < 1e-12,
+            "{p_by} against {by}"
+        );
         if ok.is_empty() {
             assert!(tr["t_r"].is_null());
         } else {

@@ -697,7 +697,10 @@ fn print_summary(
     out: &Path,
 ) -> Result<()> {
     crate::outln!("{} runs in {elapsed:.1} s", trials.records.len());
-    crate::outln!("place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]");
+    let t_max = calibration.checkpoints.last().copied().unwrap_or(0.0);
+    crate::outln!(
+        "place        method      P        t_r [s]          model p_s,T   mu_r^-1 [s]   back by {t_max} s"
+    );
     for r in rows {
         let tr = r.t_r.map_or_else(
             || "-".to_string(),
@@ -710,16 +713,16 @@ fn print_summary(
             .mu_r_inv
             .map_or_else(|| "-".to_string(), |s| format!("{:.1}", s.mean));
         crate::outln!(
-            "{:<12} {:<11} {:>5.1} %  {:<16} {:<13} {}",
+            "{:<12} {:<11} {:>5.1} %  {:<16} {:<13} {:<13} {:>5.1} %",
             trials.places[r.place].name,
             method_name(r.strategy),
             100.0 * r.p_success,
             tr,
             ps,
-            mu
+            mu,
+            100.0 * r.p_by_t_max
         );
     }
-    let t_max = calibration.checkpoints.last().copied().unwrap_or(0.0);
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
     crate::outln!(
         "calibration: mean |exact p_s,T({t_max} s) - share back by {t_max} s| = {} over {} \

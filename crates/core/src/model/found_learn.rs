@@ -202,7 +202,8 @@ pub fn learn_found_from_robot(
 }
 
 /// Learns the found layer from fixed sensors (every step of `span`, default the tracks' first
-/// to last time, watches the cells whose whole zone lies in `mask`) and stores it in `model`.
+/// to last time, watches every cell of `mask`: the sensors see the whole map) and stores it in
+/// `model`.
 ///
 /// # Errors
 /// Invalid parameters, a mask of the wrong length, no tracks and no span, or a bad track point.

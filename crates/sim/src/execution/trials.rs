@@ -888,8 +888,11 @@ pub struct TableRow {
     pub trials: usize,
     /// Successful runs.
     pub successes: usize,
-    /// Success rate P.
+    /// Success rate P (found and back before the run limit, `[simulation] max_time`).
     pub p_success: f64,
+    /// The share of runs found and back by t_max (success and t_r ≤ t_max): what
+    /// p̄_s,T(t_max) predicts, unlike P, which also counts the runs back later.
+    pub p_by_t_max: f64,
     /// t_r over the successful runs, seconds.
     pub t_r: Option<Summary>,
     /// The strategy's predicted μ_r⁻¹ over the runs' plans, seconds (runs whose plan can
@@ -928,6 +931,10 @@ pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
                     RunEnd::TimeLimit => 3,
                 }] += 1;
             }
+            let by_t_max = trials
+                .checkpoints
+                .last()
+                .map_or(0, |&t| runs.iter().filter(|r| r.returned_by(t)).count());
             let found_kind = |k: LeafKind| {
                 ok.iter()
                     .filter(|r| r.outcome.found_by.as_ref().is_some_and(|f| f.1 == k))
@@ -942,6 +949,11 @@ pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
                     0.0
                 } else {
                     ok.len() as f64 / runs.len() as f64
+                },
+                p_by_t_max: if runs.is_empty() {
+                    0.0
+                } else {
+                    by_t_max as f64 / runs.len() as f64
                 },
                 t_r: of(ok.iter().map(|r| r.outcome.duration).collect()),
                 mu_r_inv: of(runs.iter().filter_map(|r| r.predicted.mtts).collect()),

@@ -37,8 +37,9 @@
 //! # `table.json`
 //! `{"schema": "person-search/trials/1", "people", "inputs", "runs", "seed", "strategies",
 //! "start_times", "days", "t_max", "simulation", "places": [{name, x, y}], "rows": [...],
-//! "warnings"}`; each row: `place`, `strategy`, `method`, `trials`, `successes`, `p_success`,
-//! `t_r` (summary of the successful runs: `n, mean, std, min, q1, median, q3, max,
+//! "warnings"}`; each row: `place`, `strategy`, `method`, `trials`, `successes`, `p_success`
+//! (found and back before the run limit), `p_success_by_t_max` (found and back by t_max, what
+//! p̄_s,T(t_max) predicts), `t_r` (summary of the successful runs: `n, mean, std, min, q1, median, q3, max,
 //! whisker_low, whisker_high`, or null), `model {engine, mu_r_inv, p_s_t_max}` (summaries
 //! over the runs' plans; the paper's μ̄_r⁻¹ and p̄_s,T(t_max) are their `mean` ± `std`),
 //! `exact {mu_r_inv, p_s_t_max}` (the same from `schedule`), `ends {returned, search-failed,
@@ -46,7 +47,8 @@
 //!
 //! # `table.md`
 //! The paper's Table I (place, method, trials, P, t̄_r ± std, μ̄_r⁻¹ ± std,
-//! p̄_s,T(t_max) ± std, plus the exact p̄_s,T(t_max)), then how the runs ended.
+//! p̄_s,T(t_max) ± std, plus the share back by t_max beside the exact p̄_s,T(t_max) it is
+//! predicted by), then how the runs ended.
 //!
 //! # `calibration.json`
 //! `{"schema": "person-search/calibration/1", "people", "runs", "seed", "t_max", "interval":
@@ -273,6 +275,7 @@ struct RowJson<'a> {
     trials: usize,
     successes: usize,
     p_success: f64,
+    p_success_by_t_max: f64,
     t_r: Option<Summary>,
     model: ModelJson,
     exact: ExactJson,
@@ -340,6 +343,7 @@ pub fn table_json(
                 trials: r.trials,
                 successes: r.successes,
                 p_success: r.p_success,
+                p_success_by_t_max: r.p_by_t_max,
                 t_r: r.t_r,
                 model: ModelJson {
                     engine: r.strategy.engine().id(),
@@ -408,13 +412,13 @@ pub fn table_md(trials: &Trials, rows: &[TableRow], meta: &TrialsMeta) -> String
     let t_max = meta.t_max;
     let _ = writeln!(
         s,
-        "| Place | Method | Trials | P | t̄_r [s] | μ̄_r⁻¹ [s] | p̄_s,T({t_max} s) | exact p̄_s,T({t_max} s) |"
+        "| Place | Method | Trials | P | t̄_r [s] | μ̄_r⁻¹ [s] | p̄_s,T({t_max} s) | back by {t_max} s | exact p̄_s,T({t_max} s) |"
     );
-    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.1} % | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.1} % | {} | {} | {} | {:.1} % | {} |",
             trials.places[r.place].name,
             method_name(r.strategy),
             r.trials,
@@ -422,13 +426,16 @@ pub fn table_md(trials: &Trials, rows: &[TableRow], meta: &TrialsMeta) -> String
             mean_std(r.t_r.as_ref(), 1),
             mean_std(r.mu_r_inv.as_ref(), 1),
             mean_std(r.p_s_tmax.as_ref(), 2),
+            100.0 * r.p_by_t_max,
             mean_std(r.exact_p_s_tmax.as_ref(), 2),
         );
     }
     s.push_str(
-        "\nt̄_r: mean ± std over the successful runs (found a person and back at the help \
-         location). μ̄_r⁻¹ and p̄_s,T: the model's estimates (the strategy's engine; `dtmc` as in \
-         the paper, `schedule` for PSBT-exact) averaged over the runs' plans; exact: the \
+        "\nP: the share of runs found a person and back at the help location before the run \
+         limit; back by t_max: the share back by t_max, which p̄_s,T(t_max) predicts. t̄_r: \
+         mean ± std over the successful runs (found a person and back at the help location). \
+         μ̄_r⁻¹ and p̄_s,T: the model's estimates (the strategy's engine; `dtmc` as in the \
+         paper, `schedule` for PSBT-exact) averaged over the runs' plans; exact: the \
          `schedule` engine.\n\n## How the runs ended\n\n",
     );
     s.push_str(
