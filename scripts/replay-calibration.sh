@@ -27,8 +27,10 @@
 #     (the entries, at the edge of the camera view) were never observed for waiting;
 #  3. learns the model with the found-person layer from the same tracks: `learn --static` with ONE
 #     time bin over the whole log (bin length = period = max(86400 s, the log's last time)), and
-#     `[found] join_gap = 0` (OUT/replay.toml): `learn` stitches tracker breaks shorter than
-#     join_gap into one person, but in a replay a break is a real disappearance; fails when the
+#     `[found] join_gap = 0` and `flicker = 0` (OUT/replay.toml): `learn` stitches tracker
+#     breaks shorter than join_gap into one person and bridges moments out of view up to
+#     flicker, but in a replay the tracks are the simulated people, a break is a real
+#     disappearance and the simulator resets a person's 3 s at the first step out of view; fails when the
 #     layer has no cell observed for waiting;
 #  4. checks the tracks against the map (example `replay_places`: fails below 90 % of the points on
 #     free cells) and chooses the help locations (same example, written to OUT/<name>/places.txt):
