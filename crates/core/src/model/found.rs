@@ -925,8 +925,10 @@ impl FoundField {
     }
 
     /// The search posterior at `p` for a robot heading `yaw` (radians, map frame): that
-    /// (cell, heading)'s when it is observed, else [`Self::nearest_heading`]'s; `None` when no
-    /// heading of the cell is observed (a cell never watched expects nobody, as for waits).
+    /// (cell, heading)'s when it is observed, else the posterior of the cell's observed
+    /// headings nearest in angle (the mean of the two at ±45° when both are observed, then
+    /// ±90°, …), marked observed; `None` when no heading of the cell is observed (a cell never
+    /// watched expects nobody, as for waits).
     pub fn search_at(&self, p: Point, yaw: f64) -> Option<SearchFound> {
         let (k, d) = self.key(p, yaw)?;
         let s = self.search[k][d];
@@ -944,7 +946,7 @@ impl FoundField {
     /// for a robot that drives through it in that heading, and the nearest headings see them
     /// with the most similar relative motion. Without this the hazard was 0 there: a search
     /// from the demo's cafeteria help location along a diagonal (greedy-to-the-maximum, 200
-    /// runs) was predicted to find someone by 50 s with 0.16, against 0.55 realised.
+    /// runs) was predicted to find someone by 50 s with 0.15, against 0.55 realised.
     fn nearest_heading(&self, k: usize, d: usize) -> Option<SearchFound> {
         let row = &self.search[k];
         (1..=HEADINGS / 2).find_map(|step| {
