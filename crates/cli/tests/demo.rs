@@ -122,6 +122,11 @@ fn quick_demo_writes_a_consistent_report() {
     for (a, b) in trows.iter().zip(jrows) {
         assert_eq!(a["trials"], 20);
         assert_eq!(a["p_success"], b["p_success"], "{a} vs {b}");
+        assert_eq!(
+            a["p_success_by_t_max"], b["p_success_by_t_max"],
+            "{a} vs {b}"
+        );
+        assert!(a["p_success_by_t_max"].as_f64().unwrap() <= a["p_success"].as_f64().unwrap());
     }
     let runs = std::fs::read_to_string(out.join("trials/runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 20 * 8 * 2);

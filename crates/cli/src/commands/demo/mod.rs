@@ -584,6 +584,8 @@ struct TrialRow {
     strategy: String,
     trials: usize,
     p_success: f64,
+    /// The share back by t_max, which `exact_p_success` predicts (P also counts later runs).
+    p_success_by_t_max: f64,
     t_r_mean: Option<f64>,
     t_r_std: Option<f64>,
     predicted_mtts: Option<f64>,

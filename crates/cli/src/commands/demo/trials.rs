@@ -90,6 +90,7 @@ pub(super) fn trials_section(
             strategy: r.strategy.id().to_string(),
             trials: r.trials,
             p_success: r.p_success,
+            p_success_by_t_max: r.p_by_t_max,
             t_r_mean: r.t_r.map(|t| t.mean),
             t_r_std: r.t_r.map(|t| t.std),
             predicted_mtts: r.mu_r_inv.map(|t| t.mean),
@@ -112,6 +113,7 @@ pub(super) fn trials_section(
                 },
                 fmt(r.predicted_mtts, 1),
                 fmt(r.predicted_p_success, 2),
+                format!("{:.1} %", 100.0 * r.p_success_by_t_max),
                 fmt(r.exact_p_success, 2),
             ]
         })
@@ -161,7 +163,9 @@ pub(super) fn trials_section(
              for 3 s; after finding, the robot returns to the help location. Every strategy \
              plans online at the run's start, {} runs each from stor and cafe, started at random \
              times between 08:00 and 18:00 on five working days, with the same start times and \
-             people for every strategy (trials/).",
+             people for every strategy (trials/). P counts every run back with a person \
+             before the run limit; \"back by t_max\" only those back by t_max, which is what \
+             p̄_s,T(t_max) predicts.",
             sizes.runs
         )),
         table(
@@ -173,6 +177,7 @@ pub(super) fn trials_section(
                 "t̄_r ± std (s)",
                 "model μ̄_r⁻¹ (s)",
                 "model p̄_s,T(t_max)",
+                "back by t_max",
                 "exact p̄_s,T(t_max)",
             ],
             &table_rows
