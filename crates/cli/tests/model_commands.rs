@@ -129,6 +129,7 @@ fn learn_query_info_render() {
     let f9 = &q["bins"][9]["found"];
     assert_eq!(f9["observed"], false, "{f9}");
     assert!(f9["p_found_60s"].is_null(), "{f9}");
+    let mut searched = false;
     for b in q["bins"].as_array().unwrap() {
         let f = &b["found"];
         assert_eq!(
@@ -136,7 +137,16 @@ fn learn_query_info_render() {
             Some(!f["p_found_60s"].is_null()),
             "{f}"
         );
+        // The search hazards are the planner's: every heading has one when any heading of
+        // the cell is observed (the others borrow the nearest), none otherwise.
+        let rates = f["search_rates"].as_array().unwrap();
+        let own = f["search_observed"].as_array().unwrap();
+        assert_eq!((rates.len(), own.len()), (8, 8), "{f}");
+        let any = own.iter().any(|o| o.as_bool() == Some(true));
+        assert!(rates.iter().all(|r| r.is_null() != any), "{f}");
+        searched |= any;
     }
+    assert!(searched, "some bin has observed search headings");
     // Without --json: a table, one row per bin (bin 8: α = 5, β = 601 s, observed).
     let r = run(&["model", "query", s(&model), "--at", "6.9,5.1"]);
     assert_eq!(r.code, Some(0), "{r:?}");

@@ -238,9 +238,12 @@ struct FoundQuery {
     /// P(someone found within τ + 60 s of waiting), the posterior predictive; null where the
     /// cell is unobserved (the planner then expects nobody there, whatever the prior says).
     p_found_60s: Option<f64>,
-    /// Search hazards per heading 0°, 45°, …, 315° (posterior means, per second; null where
-    /// the heading is unobserved).
+    /// Search hazards per heading 0°, 45°, …, 315° as the planner uses them (posterior means,
+    /// per second; a heading not observed takes the cell's nearest observed headings'; null
+    /// when no heading of the cell is observed).
     search_rates: Vec<Option<f64>>,
+    /// Whether each heading's own passes reach the exposure threshold.
+    search_observed: Vec<bool>,
 }
 
 #[derive(Serialize)]
@@ -306,6 +309,8 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
             found: model.found().map(|layer| {
                 let w = layer.wait(cell, bin);
                 let tau = layer.params().confirm_time;
+                // The planner's view of this bin, for the search hazards it uses.
+                let field = layer.field(*model.geometry(), bin);
                 FoundQuery {
                     wait_exposure: w.exposure,
                     observed: w.observed,
@@ -316,10 +321,10 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
                     time_dispersion: w.dispersion,
                     p_found_60s: w.observed.then(|| 1.0 - w.survival(tau + 60.0, tau)),
                     search_rates: (0..8)
-                        .map(|d| {
-                            let s = layer.search(cell, bin, d);
-                            s.observed.then(|| s.rate())
-                        })
+                        .map(|d| field.planned_search(cell, d).map(|s| s.rate()))
+                        .collect(),
+                    search_observed: (0..8)
+                        .map(|d| layer.search(cell, bin, d).observed)
                         .collect(),
                 }
             }),

@@ -931,6 +931,12 @@ impl FoundField {
     /// watched expects nobody, as for waits).
     pub fn search_at(&self, p: Point, yaw: f64) -> Option<SearchFound> {
         let (k, d) = self.key(p, yaw)?;
+        self.planned_search(k, d)
+    }
+
+    /// The search posterior the planner uses for cell `k` and heading `d` (see
+    /// [`Self::search_at`]).
+    pub fn planned_search(&self, k: usize, d: usize) -> Option<SearchFound> {
         let s = self.search[k][d];
         if s.observed {
             Some(s)
