@@ -181,7 +181,6 @@ fn parse_places(a: &TrialsArgs) -> Result<Vec<HelpPlace>> {
     Ok(out)
 }
 
-/// The simulated people from --truth / --replay / --calibration.
 /// One warning for each way the simulated robot differs from the robot the plans are made
 /// for: the detection radius is shared, but `[simulation]` has its own speed, navigation
 /// failures, confirmation time, field of view and sight rule, and the found-person layer was
@@ -208,13 +207,9 @@ fn mismatch_warnings(
             sim.l_fail, actions.l_fail
         ));
     }
-    let found = matches!(
-        world.rates,
-        person_search_core::planner::PlanRates::Found(_)
-    )
-    .then(|| world.model.found())
-    .flatten();
-    if let Some(layer) = found {
+    if let person_search_core::planner::PlanRates::Found(_) = world.rates
+        && let Some(layer) = world.model.found()
+    {
         let p = layer.params();
         if sim.confirm_time != p.confirm_time {
             out.push(format!(
@@ -233,17 +228,16 @@ fn mismatch_warnings(
         if sim.sight != person_search_core::sight::Sight::Walls {
             out.push(format!(
                 "[simulation] sight = \"{}\", but the found-person layer is learned with \
-                 walls blocking the view (\"walls\"): {also}",
-                match sim.sight {
-                    person_search_core::sight::Sight::All => "all",
-                    _ => "none",
-                }
+                 walls blocking the view (\"{}\"): {also}",
+                sim.sight.id(),
+                person_search_core::sight::Sight::Walls.id()
             ));
         }
     }
     out
 }
 
+/// The simulated people from --truth / --replay / --calibration.
 fn load_people(a: &TrialsArgs, world: &World, sim: &SimWorld<'_>) -> Result<(People, Vec<String>)> {
     let mut warnings = Vec::new();
     if let Some(path) = &a.truth {

@@ -935,6 +935,13 @@ pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
                 .checkpoints
                 .last()
                 .map_or(0, |&t| runs.iter().filter(|r| r.returned_by(t)).count());
+            let share = |k: usize| {
+                if runs.is_empty() {
+                    0.0
+                } else {
+                    k as f64 / runs.len() as f64
+                }
+            };
             let found_kind = |k: LeafKind| {
                 ok.iter()
                     .filter(|r| r.outcome.found_by.as_ref().is_some_and(|f| f.1 == k))
@@ -945,16 +952,8 @@ pub fn summarize(trials: &Trials, strategies: &[Strategy]) -> Vec<TableRow> {
                 strategy: s,
                 trials: runs.len(),
                 successes: ok.len(),
-                p_success: if runs.is_empty() {
-                    0.0
-                } else {
-                    ok.len() as f64 / runs.len() as f64
-                },
-                p_by_t_max: if runs.is_empty() {
-                    0.0
-                } else {
-                    by_t_max as f64 / runs.len() as f64
-                },
+                p_success: share(ok.len()),
+                p_by_t_max: share(by_t_max),
                 t_r: of(ok.iter().map(|r| r.outcome.duration).collect()),
                 mu_r_inv: of(runs.iter().filter_map(|r| r.predicted.mtts).collect()),
                 p_s_tmax: of(runs.iter().map(|r| r.predicted.p_success).collect()),
