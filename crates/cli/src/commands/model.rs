@@ -309,8 +309,6 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
             found: model.found().map(|layer| {
                 let w = layer.wait(cell, bin);
                 let tau = layer.params().confirm_time;
-                // The planner's view of this bin, for the search hazards it uses.
-                let field = layer.field(*model.geometry(), bin);
                 FoundQuery {
                     wait_exposure: w.exposure,
                     observed: w.observed,
@@ -321,7 +319,7 @@ pub fn query(a: &ModelQueryArgs) -> Result<()> {
                     time_dispersion: w.dispersion,
                     p_found_60s: w.observed.then(|| 1.0 - w.survival(tau + 60.0, tau)),
                     search_rates: (0..8)
-                        .map(|d| field.planned_search(cell, d).map(|s| s.rate()))
+                        .map(|d| layer.planned_search(cell, bin, d).map(|s| s.rate()))
                         .collect(),
                     search_observed: (0..8)
                         .map(|d| layer.search(cell, bin, d).observed)

@@ -725,6 +725,13 @@ impl FoundLayer {
         }
     }
 
+    /// The search posterior the planner uses for one (cell, bin, heading): that heading's
+    /// when observed, else the cell's nearest observed headings' ([`FoundField::search_at`]).
+    pub fn planned_search(&self, cell: usize, bin: usize, heading: usize) -> Option<SearchFound> {
+        let row: [SearchFound; HEADINGS] = std::array::from_fn(|d| self.search(cell, bin, d));
+        planned_search(&row, heading)
+    }
+
     /// Number of cells observed for waiting in `bin`.
     pub fn observed_count(&self, bin: usize) -> usize {
         (0..self.cells)
@@ -937,48 +944,7 @@ impl FoundField {
     /// The search posterior the planner uses for cell `k` and heading `d` (see
     /// [`Self::search_at`]).
     pub fn planned_search(&self, k: usize, d: usize) -> Option<SearchFound> {
-        let s = self.search[k][d];
-        if s.observed {
-            Some(s)
-        } else {
-            self.nearest_heading(k, d)
-        }
-    }
-
-    /// For a (cell, heading) not observed: the posterior of the cell's observed headings
-    /// nearest in angle to `d` (the mean of the two at ±45° when both are, …), marked observed.
-    /// A virtual pass is usable only when every cell it crosses was watched, so near walls and
-    /// furniture some headings of a watched cell have no passes; its people are still there
-    /// for a robot that drives through it in that heading, and the nearest headings see them
-    /// with the most similar relative motion. Without this the hazard was 0 there: a search
-    /// from the demo's cafeteria help location along a diagonal (greedy-to-the-maximum, 200
-    /// runs) was predicted to find someone by 50 s with 0.15, against 0.55 realised.
-    fn nearest_heading(&self, k: usize, d: usize) -> Option<SearchFound> {
-        let row = &self.search[k];
-        (1..=HEADINGS / 2).find_map(|step| {
-            let mut sum = (0.0, 0.0, 0.0, 0usize);
-            for h in [(d + step) % HEADINGS, (d + HEADINGS - step) % HEADINGS] {
-                let s = row[h];
-                // At step HEADINGS/2 both are the opposite heading: count it once.
-                if s.observed && !(sum.3 == 1 && step == HEADINGS / 2) {
-                    sum = (
-                        sum.0 + s.alpha,
-                        sum.1 + s.beta,
-                        sum.2 + s.exposure,
-                        sum.3 + 1,
-                    );
-                }
-            }
-            (sum.3 > 0).then(|| {
-                let n = sum.3 as f64;
-                SearchFound {
-                    alpha: sum.0 / n,
-                    beta: sum.1 / n,
-                    exposure: sum.2 / n,
-                    observed: true,
-                }
-            })
-        })
+        planned_search(&self.search[k], d)
     }
 
     /// The search posterior of cell `k` and heading `d` (any observation state).
@@ -992,6 +958,46 @@ impl FoundField {
         let k = g.index_of(p)?;
         Some((k, heading_index(g.frame().yaw_to_local(yaw))))
     }
+}
+
+/// The posterior the planner uses for heading `d` of one cell's headings `row`: its own when
+/// observed, else the mean of the observed headings nearest in angle to `d` (the two at ±45°
+/// when both are, then ±90°, …), marked observed; `None` when no heading is observed.
+///
+/// A virtual pass is usable only when every cell it crosses was watched, so near walls and
+/// furniture some headings of a watched cell have no passes; its people are still there for a
+/// robot that drives through it in that heading, and the nearest headings see them with the
+/// most similar relative motion. Without this the hazard was 0 there: a search from the
+/// demo's cafeteria help location along a diagonal (greedy-to-the-maximum, 200 runs) was
+/// predicted to find someone by 50 s with 0.15, against 0.55 realised.
+fn planned_search(row: &[SearchFound; HEADINGS], d: usize) -> Option<SearchFound> {
+    if row[d].observed {
+        return Some(row[d]);
+    }
+    (1..=HEADINGS / 2).find_map(|step| {
+        let mut sum = (0.0, 0.0, 0.0, 0usize);
+        for h in [(d + step) % HEADINGS, (d + HEADINGS - step) % HEADINGS] {
+            let s = row[h];
+            // At step HEADINGS/2 both are the opposite heading: count it once.
+            if s.observed && !(sum.3 == 1 && step == HEADINGS / 2) {
+                sum = (
+                    sum.0 + s.alpha,
+                    sum.1 + s.beta,
+                    sum.2 + s.exposure,
+                    sum.3 + 1,
+                );
+            }
+        }
+        (sum.3 > 0).then(|| {
+            let n = sum.3 as f64;
+            SearchFound {
+                alpha: sum.0 / n,
+                beta: sum.1 / n,
+                exposure: sum.2 / n,
+                observed: true,
+            }
+        })
+    })
 }
 
 /// Checks that `bins` agree with a layer's bin count.
@@ -1190,6 +1196,15 @@ mod tests {
         assert_eq!(at(0.5, 180.0), Some(north));
         // A cell with no observed heading expects nobody.
         assert_eq!(at(1.5, 0.0), None);
+        // The layer answers as the field does (`model query` asks the layer).
+        for cell in 0..2 {
+            for d in 0..HEADINGS {
+                assert_eq!(
+                    layer.planned_search(cell, 0, d),
+                    field.planned_search(cell, d)
+                );
+            }
+        }
         // Only heading 0 observed: its opposite (180°) is 180° away on both sides, once.
         let mut only = vec![FoundCounts::default(); 2];
         only[0].search_exposure[0] = 100.0;
