@@ -5,8 +5,8 @@ use person_search_core::actions::{ActionParams, WaitAction};
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::found::{FoundCounts, FoundLayer, WaitFound};
 use person_search_core::model::{
-    FoundParams, LearnParams, ModelParams, PeopleModel, TrackPoint, free_cells, learn_found_static,
-    learn_static,
+    FoundParams, LearnParams, ModelParams, PeopleModel, REVISIT_LAGS, TrackPoint, free_cells,
+    learn_found_static, learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
 use rand::{RngExt, SeedableRng};
@@ -36,9 +36,14 @@ const SPAN: f64 = 18_000.0;
 /// One stayer arriving at `t`: `STAY` seconds at 5 Hz at a point within 0.5 m of (5.5, 6.5)
 /// (two draws of `rng`).
 fn push_stay(out: &mut Vec<TrackPoint>, rng: &mut ChaCha8Rng, track: u64, t: f64) {
+    push_stay_for(out, rng, track, t, STAY);
+}
+
+/// [`push_stay`] for `stay` seconds.
+fn push_stay_for(out: &mut Vec<TrackPoint>, rng: &mut ChaCha8Rng, track: u64, t: f64, stay: f64) {
     let (dx, dy) = (rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
     let mut s = (t * 5.0).ceil() / 5.0;
-    while s <= t + STAY {
+    while s <= t + stay {
         out.push(TrackPoint {
             t: s,
             track,
@@ -177,6 +182,86 @@ fn learning_recovers_known_stayers_and_passers_and_leaves_the_occurrence_layer_a
         .max_by(|&a, &b| f.scores().rate(a).total_cmp(&f.scores().rate(b)))
         .unwrap();
     assert!(g.index_centre(best).distance(Point::new(5.5, 6.5)) <= 2.0);
+}
+
+#[test]
+fn a_stretch_searched_in_vain_stays_empty_where_people_stay_and_not_where_they_pass() {
+    // People at (5.5, 6.5) arrive as a Poisson process and stay 40 s, or (the same share of
+    // time) arrive ten times as often and stay 4 s. A search pass that found nobody there says
+    // the place is empty for a while in the first world and nothing in the second: the learner's
+    // revisit ratios (P(second pass finds | first found nobody) / P(a pass finds)) show it.
+    let world = |stay: f64, rate: f64| {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut out = Vec::new();
+        let exp = |rng: &mut ChaCha8Rng| -(1.0 - rng.random::<f64>()).ln() / rate;
+        let (mut t, mut id) = (exp(&mut rng), 0);
+        while t < SPAN - stay {
+            id += 1;
+            push_stay_for(&mut out, &mut rng, id, t, stay);
+            t += exp(&mut rng);
+        }
+        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
+        let grid = hall();
+        let mut model = PeopleModel::over_map(
+            &grid,
+            &ModelParams {
+                bin_length: 86_400.0,
+                ..ModelParams::default()
+            },
+        )
+        .unwrap();
+        let free = free_cells(&grid, model.geometry());
+        let found = FoundParams {
+            join_gap: 0.0,
+            flicker: 0.0,
+            ..FoundParams::default()
+        };
+        let sight = Sightlines::new(&grid, Sight::Walls);
+        learn_found_static(
+            &mut model,
+            &sight,
+            &free,
+            &out,
+            Some((0.0, SPAN)),
+            &LearnParams::default(),
+            &found,
+        )
+        .unwrap()
+        .revisit
+    };
+    let stay = world(STAY, STAY_RATE);
+    let pass = world(STAY / 10.0, 10.0 * STAY_RATE);
+    let tau = FoundParams::default().confirm_time;
+    for (i, &lag) in REVISIT_LAGS.iter().enumerate() {
+        let (s, p) = (stay.same_heading[i], pass.same_heading[i]);
+        assert!(
+            s.second_found > 1000.0 && p.second_found > 1000.0,
+            "{s:?} {p:?}"
+        );
+        let (s, p) = (s.ratio.unwrap(), p.ratio.unwrap());
+        if lag < STAY - tau {
+            // Stayers: after an empty pass only those who came since can be found, 1 − e^{−λ·lag}
+            // against the 1 − e^{−λ(STAY − τ)} of a pass at any time (M/G/∞).
+            let want = (1.0 - (-STAY_RATE * lag).exp()) / (1.0 - (-STAY_RATE * (STAY - tau)).exp());
+            assert!(
+                (s - want).abs() <= 0.06,
+                "stayers, lag {lag} s: {s:.3} vs {want:.3}"
+            );
+            let o = stay.other_heading[i].ratio.unwrap();
+            assert!(
+                o > s && o < 0.9,
+                "stayers, another heading, lag {lag} s: {o:.3}"
+            );
+        } else {
+            // A lag longer than every stay: a fresh chance again.
+            assert!((0.95..=1.05).contains(&s), "stayers, lag {lag} s: {s:.3}");
+        }
+        // Brief visitors: at lags beyond their 4 s every pass is a fresh chance.
+        assert!(
+            (0.95..=1.05).contains(&p),
+            "brief visitors, lag {lag} s: {p:.3}"
+        );
+    }
 }
 
 #[test]

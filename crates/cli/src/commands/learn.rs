@@ -8,8 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use person_search_core::grid::{GridGeometry, Point};
 use person_search_core::model::{
-    FoundStats, LearnStats, LocalClock, PeopleModel, TrackPoint, free_cells, grid_over_tracks,
-    learn_found_from_robot, learn_found_static, learn_from_robot, learn_static,
+    FoundStats, LearnStats, LocalClock, PeopleModel, REVISIT_LAGS, RevisitRatio, TrackPoint,
+    free_cells, grid_over_tracks, learn_found_from_robot, learn_found_static, learn_from_robot,
+    learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
 use person_search_io::map::load_map;
@@ -323,6 +324,20 @@ pub fn run(a: &LearnArgs) -> Result<()> {
                 f.arrivals,
                 f.search_finds,
                 f.observed_cells
+            );
+            let show = |r: &[RevisitRatio; 4]| -> String {
+                r.iter()
+                    .map(|x| x.ratio.map_or("–".to_string(), |v| format!("×{v:.2}")))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            crate::outln!(
+                "revisit: a search pass {} s after one that found nobody finds someone {} as \
+                 often in the same heading, {} in another (1: people pass by; far below: they \
+                 stay, and searching a stretch twice finds little)",
+                REVISIT_LAGS.map(|l| format!("{l:.0}")).join("/"),
+                show(&f.revisit.same_heading),
+                show(&f.revisit.other_heading)
             );
         }
     }

@@ -49,6 +49,133 @@ pub struct FoundStats {
     pub search_finds: f64,
     /// Cells observed for waiting in at least one bin.
     pub observed_cells: usize,
+    /// How much a second search pass through a cell finds after a first that found nobody,
+    /// at the lags of [`REVISIT_LAGS`] (pooled over the bins).
+    pub revisit: RevisitStats,
+}
+
+/// Lags between two virtual search passes of the same cell at which [`RevisitStats`] compares
+/// them, seconds: the times a tree takes to come back to a stretch it searched (a wait of a
+/// few tens of seconds, a search to a nearby place and back).
+pub const REVISIT_LAGS: [f64; 4] = [10.0, 20.0, 40.0, 80.0];
+
+/// Do people stay? Over all pairs of usable virtual search passes of one cell, the second
+/// `lag` seconds after the first ([`REVISIT_LAGS`]): how often the second finds someone after
+/// a first that found nobody, against how often it would if the two passes were independent.
+/// The expectation is taken per cell and pair of headings (the first pass's empty pairs times
+/// that stratum's share of second passes with a find) and summed, so that busy and quiet cells
+/// pooled together do not make passes look dependent (Mantel–Haenszel). About 1 where people
+/// pass by (each pass is a fresh chance); far below 1 where they sit or stand (a stretch
+/// searched in vain stays empty), which the search law, composing a tree's searches as
+/// independent, does not know (`docs/found-model.md`, "Searching a stretch twice"). `None`
+/// where no second pass found anyone.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct RevisitStats {
+    /// Both passes in the same heading, per lag.
+    pub same_heading: [RevisitRatio; 4],
+    /// The second pass in one of the seven other headings, per lag.
+    pub other_heading: [RevisitRatio; 4],
+}
+
+/// One lag's comparison in [`RevisitStats`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct RevisitRatio {
+    /// Pairs of usable passes.
+    pub pairs: f64,
+    /// Pairs whose first pass found nobody.
+    pub first_empty: f64,
+    /// Pairs whose second pass found someone.
+    pub second_found: f64,
+    /// Pairs whose first pass found nobody and whose second found someone.
+    pub found_after_empty: f64,
+    /// The same count expected if the passes were independent within each cell and pair of
+    /// headings.
+    pub expected_after_empty: f64,
+    /// `found_after_empty / expected_after_empty`.
+    pub ratio: Option<f64>,
+}
+
+impl RevisitRatio {
+    fn finish(mut self) -> Self {
+        self.ratio = (self.expected_after_empty > 0.0)
+            .then(|| self.found_after_empty / self.expected_after_empty);
+        self
+    }
+}
+
+/// Counts [`RevisitStats`] from the usable passes' step intervals (per cell and heading) and
+/// the sorted, deduplicated finds `(step, cell, bin, heading)`.
+fn revisit_stats(
+    usable: &[Vec<(i64, i64)>],
+    finds: &[(i64, usize, usize, usize)],
+    ds: f64,
+) -> RevisitStats {
+    let mut found: Vec<Vec<i64>> = vec![Vec::new(); usable.len()];
+    for &(k, c, _, d) in finds {
+        found[c * HEADINGS + d].push(k);
+    }
+    // Finds of a pass list inside sorted intervals (both sorted).
+    let inside = |ks: &[i64], iv: &[(i64, i64)], shift: i64| -> f64 {
+        iv.iter()
+            .map(|&(a, b)| {
+                let lo = ks.partition_point(|&k| k < a + shift);
+                let hi = ks.partition_point(|&k| k <= b + shift);
+                (hi - lo) as f64
+            })
+            .sum()
+    };
+    let mut out = RevisitStats::default();
+    for (i, &lag) in REVISIT_LAGS.iter().enumerate() {
+        let l = ((lag / ds).round() as i64).max(1);
+        for c in 0..usable.len() / HEADINGS {
+            for d1 in 0..HEADINGS {
+                let u1 = &usable[c * HEADINGS + d1];
+                if u1.is_empty() {
+                    continue;
+                }
+                for d2 in 0..HEADINGS {
+                    let u2: Vec<(i64, i64)> = usable[c * HEADINGS + d2]
+                        .iter()
+                        .map(|&(a, b)| (a - l, b - l))
+                        .collect();
+                    // First passes k with a usable second pass at k + l.
+                    let both = intersect(u1, &u2);
+                    if both.is_empty() {
+                        continue;
+                    }
+                    let (f1, f2) = (&found[c * HEADINGS + d1], &found[c * HEADINGS + d2]);
+                    let pairs: f64 = both.iter().map(|&(a, b)| (b - a + 1) as f64).sum();
+                    let first = inside(f1, &both, 0);
+                    let second = inside(f2, &both, l);
+                    // Pairs with a find at both passes.
+                    let twice: f64 = both
+                        .iter()
+                        .map(|&(a, b)| {
+                            let lo = f1.partition_point(|&k| k < a);
+                            let hi = f1.partition_point(|&k| k <= b);
+                            f1[lo..hi]
+                                .iter()
+                                .filter(|&&k| f2.binary_search(&(k + l)).is_ok())
+                                .count() as f64
+                        })
+                        .sum();
+                    let x = if d1 == d2 {
+                        &mut out.same_heading[i]
+                    } else {
+                        &mut out.other_heading[i]
+                    };
+                    x.pairs += pairs;
+                    x.first_empty += pairs - first;
+                    x.second_found += second;
+                    x.found_after_empty += second - twice;
+                    x.expected_after_empty += (pairs - first) * second / pairs;
+                }
+            }
+        }
+        out.same_heading[i] = out.same_heading[i].finish();
+        out.other_heading[i] = out.other_heading[i].finish();
+    }
+    out
 }
 
 /// Longest piece of a watch over which the spread of the counts over time is measured,
@@ -695,6 +822,7 @@ fn count(
     let mut finds: Vec<(i64, usize, usize, usize)> = finds.into_iter().flatten().collect();
     finds.sort_unstable();
     finds.dedup();
+    stats.revisit = revisit_stats(&usable, &finds, ds);
     for (k, c, b, d) in finds {
         tally.add(c, b, k, |x| x.search_n[d] += 1.0);
         stats.search_finds += 1.0;

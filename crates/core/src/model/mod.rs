@@ -48,7 +48,10 @@ mod tracks;
 
 pub use field::{RateField, for_each_disc_row};
 pub use found::{FoundField, FoundLayer, FoundParams};
-pub use found_learn::{FoundStats, learn_found_from_robot, learn_found_static};
+pub use found_learn::{
+    FoundStats, REVISIT_LAGS, RevisitRatio, RevisitStats, learn_found_from_robot,
+    learn_found_static,
+};
 pub use learn::{LearnStats, free_cells, grid_over_tracks, learn_from_robot, learn_static};
 pub use learn_input::{LearnError, LearnParams, Pose, TrackPoint};
 pub use local_time::{LocalClock, LocalLogs, LocalTimeError};
