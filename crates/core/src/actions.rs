@@ -582,6 +582,27 @@ impl SearchAction {
         Self::with_rates(from, to, length, points, rates, params, dist_to_help)
     }
 
+    /// The search as the first action of a run: nobody can be found in its first `quiet`
+    /// seconds. The robot starts with no one in view, and the success rule needs a person in
+    /// view for τ; the per-step hazards, learned from virtual passes that had been driving
+    /// before, would find people whose τ seconds in view began before the start. Those steps'
+    /// hazards are 0 (the step across `quiet` keeps the share after it); the hazards after
+    /// them and the return distance are kept (`docs/found-model.md`, "The first search").
+    #[must_use]
+    pub fn from_rest(&self, quiet: f64, params: &ActionParams) -> Self {
+        let dt = params.dt;
+        let mut a = self.clone();
+        for (k, r) in a.rates.iter_mut().enumerate() {
+            let (lo, hi) = (k as f64 * dt, (k + 1) as f64 * dt);
+            if hi <= quiet {
+                *r = 0.0;
+            } else if lo < quiet {
+                *r *= (hi - quiet) / dt;
+            }
+        }
+        a
+    }
+
     /// The search with its sample points and per-step rates, its return distance computed.
     fn with_rates(
         from: usize,

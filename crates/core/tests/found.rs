@@ -628,3 +628,54 @@ fn the_search_hazard_does_not_depend_on_the_cell_size() {
         );
     }
 }
+
+#[test]
+fn nobody_is_found_in_the_first_search_before_the_confirmation_time() {
+    // A run starts with no one in view, so a tree's first search cannot confirm anyone before
+    // τ; the same search later in a tree (after other leaves) keeps its hazards from the start.
+    use person_search_core::planner::{HelpContext, PlannerParams, Step, Strategy};
+    use person_search_core::planning::PlanningSpace;
+    let (_, with) = learned();
+    let f = with.found_field(0).unwrap();
+    let tau = f.confirm_time();
+    let grid = hall();
+    let space = PlanningSpace::new(&grid, 0.3).unwrap();
+    let params = PlannerParams::default();
+    // From beside the stayers' place, so a search finds people from its first steps.
+    let ctx = HelpContext::with_found(&space, &f, Point::new(7.0, 6.5), &params).unwrap();
+    let plan = ctx.plan(Strategy::Nw, 1).unwrap();
+    let Step::Search { from, to } = plan.tree.steps[0] else {
+        panic!("never-wait starts with a search: {:?}", plan.tree.steps);
+    };
+    let dt = params.actions.dt;
+    let quiet = (tau / dt).round() as usize;
+    let first = &plan.child_specs()[0];
+    let warm = plan.actions.child_spec(Step::Search { from, to });
+    let early =
+        |law: &person_search_core::actions::StepLaw| law.success[..=quiet].iter().sum::<f64>();
+    assert_eq!(early(&first.law), 0.0, "first search, steps up to τ");
+    assert!(
+        early(&warm.law) > 1e-3,
+        "the same search later in a tree: {}",
+        early(&warm.law)
+    );
+    // After τ the hazards are the same: the first search's later masses are the warm ones
+    // scaled by the probability of reaching them (nobody found earlier).
+    let reach_warm: f64 = 1.0 - early(&warm.law) - warm.law.failure[..=quiet].iter().sum::<f64>();
+    let reach_first: f64 = 1.0 - first.law.failure[..=quiet].iter().sum::<f64>();
+    for d in quiet + 1..warm.law.success.len() {
+        let (a, b) = (
+            first.law.success[d] / reach_first,
+            warm.law.success[d] / reach_warm,
+        );
+        assert!((a - b).abs() <= 1e-12 * (1.0 + b), "step {d}: {a} vs {b}");
+    }
+    // The prediction: nobody back with a helper before τ.
+    let (_, exact) = plan.predictions().unwrap();
+    let ps = exact.curves.p_success();
+    assert!(
+        ps[..=quiet].iter().all(|&p| p == 0.0),
+        "{:?}",
+        &ps[..=quiet]
+    );
+}

@@ -170,9 +170,8 @@ pub fn tree_json(plan: &Plan) -> Value {
     let mut routes = Vec::new();
     let mut stats = PathStats::root();
     let (mut weighted, mut weight) = (0.0, 0.0);
-    for &step in &plan.tree.steps {
+    for (&step, spec) in plan.tree.steps.iter().zip(plan.child_specs()) {
         let name = step_name(plan, step);
-        let spec = plan.actions.child_spec(step);
         let (leaf, ret) = match step {
             Step::Wait { place } => {
                 let w = &plan.actions.waits[place];

@@ -395,12 +395,22 @@ pub fn choose(
     for &i in order {
         all.push(Step::Wait { place: i });
     }
-    let specs: Vec<ChildSpec> = all.iter().map(|&s| actions.child_spec(s)).collect();
+    let mut specs: Vec<ChildSpec> = all.iter().map(|&s| actions.child_spec(s)).collect();
     let cs = CandidateSteps::new(order, |s| {
         all.iter()
             .position(|&t| t == s)
             .expect("every step of the enumeration was prepared")
     });
+    // A search from P0 as the tree's first child starts the run (nobody found in its first τ
+    // seconds on the found layer): its own pool entries.
+    let first: Vec<usize> = order
+        .iter()
+        .map(|&j| {
+            specs.push(actions.first_search_spec(0, j));
+            specs.len() - 1
+        })
+        .collect();
+    let cs = cs.with_first(first);
     match engine {
         Engine::Dtmc => {
             let an = DtmcAnalyser::new(&specs, params.actions.t_max);
@@ -544,6 +554,10 @@ pub struct CandidateSteps {
     pub search: Vec<Vec<usize>>,
     /// `wait[l]`: pool index of the wait at `order[l]`.
     pub wait: Vec<usize>,
+    /// `first[l]`: pool index of the search from the help location to `order[l]` as the tree's
+    /// first child (no wait at P0 before it), which starts the run; `search[0]` unless set
+    /// ([`Self::with_first`]).
+    pub first: Vec<usize>,
 }
 
 impl CandidateSteps {
@@ -572,8 +586,32 @@ impl CandidateSteps {
         Self {
             order: order.to_vec(),
             w0,
+            first: search[0].clone(),
             search,
             wait,
+        }
+    }
+
+    /// The same steps with `first` as the pool indices of the first searches (see
+    /// [`Self::first`]).
+    ///
+    /// # Panics
+    /// If `first` does not have one index per place.
+    #[must_use]
+    pub fn with_first(mut self, first: Vec<usize>) -> Self {
+        assert_eq!(first.len(), self.order.len(), "one first search per place");
+        self.first = first;
+        self
+    }
+
+    /// Pool index of the search from the prefix's last place (position `last` in
+    /// `[0, order…]`) to `order[level]`; `prefix_empty`: the tree has no child yet (then a
+    /// search from P0 is the first child, [`Self::first`]).
+    fn search_index(&self, last: usize, level: usize, prefix_empty: bool) -> usize {
+        if last == 0 && prefix_empty {
+            self.first[level]
+        } else {
+            self.search[last][level]
         }
     }
 
@@ -675,7 +713,7 @@ fn walk<A: Incremental>(
     // Skip place i.
     walk(an, cs, level + 1, last, state, steps, descend, visit);
     // Search through to i.
-    let through = an.push(state, cs.search[last][level]);
+    let through = an.push(state, cs.search_index(last, level, steps.is_empty()));
     steps.push(Step::Search { from, to: i });
     visit(&through, steps);
     walk(
@@ -772,6 +810,10 @@ fn rest_bounds<A: Incremental>(an: &A, cs: &CandidateSteps) -> Vec<Vec<Vec<f64>>
             let mut m = miss.clone();
             for l in level..n {
                 mul(&get(cs.search[last][l]), &mut m);
+                // From P0 the next search may be the tree's first child: both laws count.
+                if last == 0 && cs.first[l] != cs.search[0][l] {
+                    mul(&get(cs.first[l]), &mut m);
+                }
             }
             *slot = m.iter().map(|&x| 1.0 - x).collect();
         }
@@ -851,7 +893,7 @@ pub fn best_tree<A: Incremental>(an: &A, cs: &CandidateSteps) -> Choice {
             let i = cs.order[level];
             let from = if last == 0 { 0 } else { cs.order[last - 1] };
             split(an, cs, depth, level + 1, last, state, steps, items);
-            let through = an.push(state, cs.search[last][level]);
+            let through = an.push(state, cs.search_index(last, level, steps.is_empty()));
             steps.push(Step::Search { from, to: i });
             items.push(Item::Tree(an.score(&through), steps.clone()));
             split(an, cs, depth, level + 1, level + 1, &through, steps, items);
@@ -1223,6 +1265,19 @@ mod tests {
                     pool.push(random_child(&mut rng, k));
                 }
             }
+            // Every other seed, a tree's first search has laws of its own (the found layer's
+            // search from rest).
+            let cs = if seed % 2 == 1 {
+                let first = (0..n)
+                    .map(|_| {
+                        pool.push(random_child(&mut rng, k));
+                        pool.len() - 1
+                    })
+                    .collect();
+                cs.with_first(first)
+            } else {
+                cs
+            };
             let t_max = rng.random_range(5.0..60.0);
             let dtmc = DtmcAnalyser::new(&pool, t_max);
             let an = DtmcPool {
@@ -1261,7 +1316,14 @@ mod tests {
                 count += 1;
                 count - 1
             });
-            let pool: Vec<ChildSpec> = (0..count).map(|_| random_child(&mut rng, k)).collect();
+            let mut pool: Vec<ChildSpec> = (0..count).map(|_| random_child(&mut rng, k)).collect();
+            let first = (0..n)
+                .map(|_| {
+                    pool.push(random_child(&mut rng, k));
+                    pool.len() - 1
+                })
+                .collect();
+            let cs = cs.with_first(first);
             let sched = ScheduleAnalyser::new(k, 1.0);
             let kernels: Vec<ChildKernel> = pool.iter().map(|c| sched.kernel(c)).collect();
             let dtmc = DtmcAnalyser::new(&pool, 25.0);

@@ -534,6 +534,10 @@ pub struct ActionSet {
     /// Searches by (from, to), filled for the pairs the trees may use.
     searches: Vec<Option<SearchAction>>,
     params: ActionParams,
+    /// Seconds at the start of a run in which nobody can be found: the found layer's τ (a tree's
+    /// first search starts with no one in view, [`SearchAction::from_rest`]), 0 on the
+    /// occurrence layer (the paper's model).
+    quiet_start: f64,
 }
 
 impl ActionSet {
@@ -668,6 +672,7 @@ impl ActionSet {
             waits,
             searches,
             params,
+            quiet_start: ctx.found.map_or(0.0, FoundField::confirm_time),
         };
         for from in 0..n {
             for to in 0..n {
@@ -787,6 +792,40 @@ impl ActionSet {
         &self.params
     }
 
+    /// The analysis inputs of a tree's Fallback children, in order: [`Self::child_spec`] of
+    /// each, but a first child that is a search starts a run and finds nobody in its first τ
+    /// seconds ([`Self::first_search_spec`]).
+    pub fn child_specs(&self, steps: &[Step]) -> Vec<ChildSpec> {
+        steps
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| match s {
+                Step::Search { from, to } if i == 0 => self.first_search_spec(from, to),
+                _ => self.child_spec(s),
+            })
+            .collect()
+    }
+
+    /// The analysis inputs of the search `from → to` as a tree's first child: on the found
+    /// layer nobody is found in its first τ seconds ([`SearchAction::from_rest`]); on the
+    /// occurrence layer the same as [`Self::child_spec`].
+    pub fn first_search_spec(&self, from: usize, to: usize) -> ChildSpec {
+        if self.quiet_start <= 0.0 {
+            return self.child_spec(Step::Search { from, to });
+        }
+        let p = &self.params;
+        let s = self.search(from, to).from_rest(self.quiet_start, p);
+        let ret = ReturnAction {
+            distance: s.return_distance,
+        };
+        ChildSpec {
+            tuple: s.tuple(p),
+            law: s.law(p),
+            ret_tuple: ret.tuple(p),
+            ret_law: ret.law(p),
+        }
+    }
+
     /// The analysis inputs of one step: its tuple and law, and those of its return.
     pub fn child_spec(&self, step: Step) -> ChildSpec {
         let p = &self.params;
@@ -892,10 +931,6 @@ pub struct Plan {
 impl Plan {
     /// The analysis inputs of every child of the tree, in order.
     pub fn child_specs(&self) -> Vec<ChildSpec> {
-        self.tree
-            .steps
-            .iter()
-            .map(|&s| self.actions.child_spec(s))
-            .collect()
+        self.actions.child_specs(&self.tree.steps)
     }
 }

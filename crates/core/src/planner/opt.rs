@@ -396,10 +396,13 @@ fn distinct_levels(l: &[f64]) -> Vec<u8> {
         .collect()
 }
 
-/// A child of a candidate: a search between two pool places or a wait at a ladder level.
+/// A child of a candidate: a search between two pool places, the search from P0 to a place as
+/// the tree's first child (it starts the run: [`ActionSet::first_search_spec`]), or a wait at a
+/// ladder level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Child {
     Search(usize, usize),
+    First(usize),
     Wait(usize, u8),
 }
 
@@ -420,7 +423,11 @@ impl Cand {
         }
         let mut last = 0;
         for &(p, w) in &self.visits {
-            out.push(Child::Search(last, p));
+            out.push(if out.is_empty() {
+                Child::First(p)
+            } else {
+                Child::Search(last, p)
+            });
             if let Some(l) = w {
                 out.push(Child::Wait(p, l));
             }
@@ -469,6 +476,8 @@ pub struct Space<'a> {
     /// Per place, the ladder's distinct timeouts (index = level).
     ladders: Vec<Vec<f64>>,
     search: Vec<Option<Kernel>>,
+    /// Per place, the kernel of the search from P0 to it as the tree's first child.
+    first: Vec<Option<Kernel>>,
     wait: Vec<Vec<Option<Kernel>>>,
     /// Trees scored so far.
     pub scored: usize,
@@ -507,6 +516,7 @@ impl<'a> Space<'a> {
             wait: ladders.iter().map(|l| vec![None; l.len()]).collect(),
             ladders,
             search: vec![None; n * n],
+            first: vec![None; n],
             scored: 0,
         }
     }
@@ -545,6 +555,7 @@ impl<'a> Space<'a> {
     fn spec(&self, c: Child) -> ChildSpec {
         match c {
             Child::Search(from, to) => self.actions.child_spec(Step::Search { from, to }),
+            Child::First(to) => self.actions.first_search_spec(0, to),
             Child::Wait(place, level) => {
                 let p = self.actions.params();
                 let w = self.wait_action(place, level);
@@ -567,17 +578,20 @@ impl<'a> Space<'a> {
         let n = self.places();
         let missing = match c {
             Child::Search(a, b) => self.search[a * n + b].is_none(),
+            Child::First(b) => self.first[b].is_none(),
             Child::Wait(p, l) => self.wait[p][l as usize].is_none(),
         };
         if missing {
             let kc = Kernel::new(&self.spec(c), k);
             match c {
                 Child::Search(a, b) => self.search[a * n + b] = Some(kc),
+                Child::First(b) => self.first[b] = Some(kc),
                 Child::Wait(p, l) => self.wait[p][l as usize] = Some(kc),
             }
         }
         match c {
             Child::Search(a, b) => self.search[a * n + b].as_ref(),
+            Child::First(b) => self.first[b].as_ref(),
             Child::Wait(p, l) => self.wait[p][l as usize].as_ref(),
         }
         .expect("computed above")
@@ -630,6 +644,7 @@ impl<'a> Space<'a> {
             .into_iter()
             .map(|c| match c {
                 Child::Search(from, to) => Step::Search { from, to },
+                Child::First(to) => Step::Search { from: 0, to },
                 Child::Wait(place, _) => Step::Wait { place },
             })
             .collect()
@@ -720,7 +735,15 @@ impl<'a> Space<'a> {
             if cand.visits.iter().any(|v| v.0 == p) {
                 continue;
             }
-            let sp = self.push(s, Child::Search(last, p));
+            let first = cand.w0.is_none() && cand.visits.is_empty();
+            let sp = self.push(
+                s,
+                if first {
+                    Child::First(p)
+                } else {
+                    Child::Search(last, p)
+                },
+            );
             let mut opts: Vec<Option<u8>> = vec![None];
             opts.extend(self.levels(p).into_iter().map(Some));
             for w in opts {

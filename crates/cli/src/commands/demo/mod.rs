@@ -518,9 +518,8 @@ fn tree_text(plan: &Plan) -> String {
     use person_search_core::planner::Step;
     let p = plan.actions.params();
     let mut s = String::from("Sequence\n  Fallback\n");
-    for &step in &plan.tree.steps {
+    for (&step, spec) in plan.tree.steps.iter().zip(plan.child_specs()) {
         let name = person_search_io::bt_xml::step_name(plan, step);
-        let spec = plan.actions.child_spec(step);
         let line = match step {
             Step::Wait { place } => {
                 let w = &plan.actions.waits[place];
