@@ -190,14 +190,19 @@ fn a_stretch_searched_in_vain_stays_empty_where_people_stay_and_not_where_they_p
     // time) arrive ten times as often and stay 4 s. A search pass that found nobody there says
     // the place is empty for a while in the first world and nothing in the second: the learner's
     // revisit ratios (P(second pass finds | first found nobody) / P(a pass finds)) show it.
-    let world = |stay: f64, rate: f64| {
+    // Brief visitors who come in bursts (ten minutes at three times the rate, twenty with
+    // nobody) pass by, but their quiet spells make passes dependent too.
+    let world = |stay: f64, rate: f64, bursty: bool| {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut out = Vec::new();
+        let rate = if bursty { 3.0 * rate } else { rate };
         let exp = |rng: &mut ChaCha8Rng| -(1.0 - rng.random::<f64>()).ln() / rate;
         let (mut t, mut id) = (exp(&mut rng), 0);
         while t < SPAN - stay {
-            id += 1;
-            push_stay_for(&mut out, &mut rng, id, t, stay);
+            if !bursty || t % 1800.0 < 600.0 {
+                id += 1;
+                push_stay_for(&mut out, &mut rng, id, t, stay);
+            }
             t += exp(&mut rng);
         }
         out.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
@@ -229,8 +234,9 @@ fn a_stretch_searched_in_vain_stays_empty_where_people_stay_and_not_where_they_p
         .unwrap()
         .revisit
     };
-    let stay = world(STAY, STAY_RATE);
-    let pass = world(STAY / 10.0, 10.0 * STAY_RATE);
+    let stay = world(STAY, STAY_RATE, false);
+    let pass = world(STAY / 10.0, 10.0 * STAY_RATE, false);
+    let bursts = world(STAY / 10.0, 10.0 * STAY_RATE, true);
     let tau = FoundParams::default().confirm_time;
     for (i, &lag) in REVISIT_LAGS.iter().enumerate() {
         let (s, p) = (stay.same_heading[i], pass.same_heading[i]);
@@ -256,6 +262,12 @@ fn a_stretch_searched_in_vain_stays_empty_where_people_stay_and_not_where_they_p
             // A lag longer than every stay: a fresh chance again.
             assert!((0.95..=1.05).contains(&s), "stayers, lag {lag} s: {s:.3}");
         }
+        // Brief visitors in bursts: a pass that found nobody was most likely made in a quiet
+        // spell, and so is the next one: the ratio says "searching again soon finds less",
+        // whether people stay or come in bursts (about 0.8 here at every lag; the demo's
+        // 0.09 is far below what bursts alone give).
+        let b = bursts.same_heading[i].ratio.unwrap();
+        assert!((0.7..=0.9).contains(&b), "bursts, lag {lag} s: {b:.3}");
         // Brief visitors: at lags beyond their 4 s every pass is a fresh chance.
         assert!(
             (0.95..=1.05).contains(&p),

@@ -198,7 +198,7 @@ pub fn tree_json(plan: &Plan) -> Value {
                             "kind": "search", "from": places[from].id, "to": places[to].id,
                             "length": s.length, "duration": s.duration(params),
                             "return_distance": s.return_distance,
-                            "valid": s.is_valid(params),
+                            "valid": spec.tuple.p_success <= s.validity_bound(params),
                             "validity_bound": s.validity_bound(params),
                         }),
                     ),

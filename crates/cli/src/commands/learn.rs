@@ -333,8 +333,9 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             };
             crate::outln!(
                 "revisit: a search pass {} s after one that found nobody finds someone {} as \
-                 often in the same heading, {} in another (1: people pass by; far below: they \
-                 stay, and searching a stretch twice finds little)",
+                 often in the same heading, {} in another (1: each pass a fresh chance; below: a \
+                 stretch searched in vain stays empty for a while, because people stay or come in \
+                 bursts)",
                 REVISIT_LAGS.map(|l| format!("{l:.0}")).join("/"),
                 show(&f.revisit.same_heading),
                 show(&f.revisit.other_heading)

@@ -64,11 +64,14 @@ pub const REVISIT_LAGS: [f64; 4] = [10.0, 20.0, 40.0, 80.0];
 /// a first that found nobody, against how often it would if the two passes were independent.
 /// The expectation is taken per cell and pair of headings (the first pass's empty pairs times
 /// that stratum's share of second passes with a find) and summed, so that busy and quiet cells
-/// pooled together do not make passes look dependent (Mantel–Haenszel). About 1 where people
-/// pass by (each pass is a fresh chance); far below 1 where they sit or stand (a stretch
-/// searched in vain stays empty), which the search law, composing a tree's searches as
-/// independent, does not know (`docs/found-model.md`, "Searching a stretch twice"). `None`
-/// where no second pass found anyone.
+/// pooled together do not make passes look dependent (the observed-over-expected ratio of a
+/// Mantel–Haenszel test; pooled over time, see below). About 1 where people pass by at a
+/// steady rate (each pass is a fresh chance); far below 1 where they sit or stand (a stretch
+/// searched in vain stays empty), and below 1 too where they come in bursts with quiet spells
+/// between (a pass that found nobody was most likely made in a quiet spell, and so is the next
+/// one soon after: about 0.8 for ten-minute bursts every half hour). The search law, composing
+/// a tree's searches as independent, knows neither (`docs/found-model.md`, "Searching a
+/// stretch twice"). `None` where no second pass found anyone.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct RevisitStats {
     /// Both passes in the same heading, per lag.

@@ -1348,6 +1348,8 @@ mod tests {
     /// its subtree.
     fn check_bound<A: Incremental>(an: &A, cs: &CandidateSteps) {
         // Check (prefix bound ≥ subtree maximum) at every node of the enumeration.
+        // `w0`: the prefix begins with the wait at P0 (then a search from P0 is not the
+        // tree's first child).
         fn max_below<A: Incremental>(
             an: &A,
             cs: &CandidateSteps,
@@ -1355,9 +1357,10 @@ mod tests {
             level: usize,
             last: usize,
             s: &A::State,
+            w0: bool,
         ) -> f64 {
             let mut best = f64::NEG_INFINITY;
-            let mut steps = Vec::new();
+            let mut steps = prefix(w0);
             walk(
                 an,
                 cs,
@@ -1367,7 +1370,7 @@ mod tests {
                 &mut steps,
                 &mut |st, lv, la| {
                     let b = an.score(st).p_success + an.gain_bound(st, &rest[lv][la]);
-                    let m = max_below_inner(an, cs, lv, la, st);
+                    let m = max_below_inner(an, cs, lv, la, st, w0);
                     assert!(m <= b + 1e-12, "bound {b} < subtree max {m}");
                     true
                 },
@@ -1381,9 +1384,10 @@ mod tests {
             level: usize,
             last: usize,
             s: &A::State,
+            w0: bool,
         ) -> f64 {
             let mut best = f64::NEG_INFINITY;
-            let mut steps = Vec::new();
+            let mut steps = prefix(w0);
             walk(
                 an,
                 cs,
@@ -1398,11 +1402,18 @@ mod tests {
             );
             best
         }
+        fn prefix(w0: bool) -> Vec<Step> {
+            if w0 {
+                vec![Step::Wait { place: 0 }]
+            } else {
+                Vec::new()
+            }
+        }
         let rest = rest_bounds(an, cs);
         let root = an.root();
-        max_below(an, cs, &rest, 0, 0, &root);
+        max_below(an, cs, &rest, 0, 0, &root, false);
         let w0 = an.push(&root, cs.w0);
-        max_below(an, cs, &rest, 0, 0, &w0);
+        max_below(an, cs, &rest, 0, 0, &w0, true);
     }
 
     #[test]

@@ -449,16 +449,17 @@ impl<'a> HelpContext<'a> {
 /// Warnings for the searches of `tree` that break the paper's validity condition.
 fn validity_warnings(actions: &ActionSet, tree: &SearchTree, warnings: &mut Vec<String>) {
     let p = actions.params();
-    for s in &tree.steps {
+    // The tuples the analysis uses (a tree's first search has its own).
+    for (s, spec) in tree.steps.iter().zip(actions.child_specs(&tree.steps)) {
         if let Step::Search { from, to } = *s {
             let a = actions.search(from, to);
-            if !a.is_valid(p) {
+            if spec.tuple.p_success > a.validity_bound(p) {
                 warnings.push(format!(
                     "search {}→{}: p_s,sp(1/ν_sp) = {:.4} exceeds the paper's validity bound \
                      exp(−l/(l_fail + l)) = {:.4} (l = {:.1} m)",
                     actions.places[from].id,
                     actions.places[to].id,
-                    a.tuple(p).p_success,
+                    spec.tuple.p_success,
                     a.validity_bound(p),
                     a.length
                 ));
