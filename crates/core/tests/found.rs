@@ -5,8 +5,8 @@ use person_search_core::actions::{ActionParams, WaitAction};
 use person_search_core::grid::{GridGeometry, Occupancy, OccupancyGrid, Point};
 use person_search_core::model::found::{FoundCounts, FoundLayer, WaitFound};
 use person_search_core::model::{
-    FoundParams, LearnParams, ModelParams, PeopleModel, REVISIT_LAGS, TrackPoint, free_cells,
-    learn_found_static, learn_static,
+    FoundParams, FoundStats, LearnParams, ModelParams, PeopleModel, REVISIT_LAGS, TrackPoint,
+    free_cells, learn_found_static, learn_static,
 };
 use person_search_core::sight::{Sight, Sightlines};
 use rand::{RngExt, SeedableRng};
@@ -94,6 +94,21 @@ fn learn_from(tr: &[TrackPoint]) -> (PeopleModel, PeopleModel) {
 
 /// [`learn_from`] over a log of `span` seconds.
 fn learn_over(tr: &[TrackPoint], span: f64) -> (PeopleModel, PeopleModel) {
+    let found = FoundParams {
+        join_gap: 0.0,
+        ..FoundParams::default()
+    };
+    let (plain, with, _) = learn_with(tr, span, &found);
+    (plain, with)
+}
+
+/// The hall's models learned from `tr` over `span` seconds, one bin: without and with the
+/// found layer (learned with `found`), and what learning the layer counted.
+fn learn_with(
+    tr: &[TrackPoint],
+    span: f64,
+    found: &FoundParams,
+) -> (PeopleModel, PeopleModel, FoundStats) {
     let grid = hall();
     let params = ModelParams {
         bin_length: 86_400.0,
@@ -104,22 +119,18 @@ fn learn_over(tr: &[TrackPoint], span: f64) -> (PeopleModel, PeopleModel) {
     let learn = LearnParams::default();
     learn_static(&mut plain, &free, tr, Some((0.0, span)), &learn).unwrap();
     let mut with = plain.clone();
-    let found = FoundParams {
-        join_gap: 0.0,
-        ..FoundParams::default()
-    };
     let sight = Sightlines::new(&grid, Sight::Walls);
-    learn_found_static(
+    let stats = learn_found_static(
         &mut with,
         &sight,
         &free,
         tr,
         Some((0.0, span)),
         &learn,
-        &found,
+        found,
     )
     .unwrap();
-    (plain, with)
+    (plain, with, stats)
 }
 
 #[test]
@@ -193,46 +204,14 @@ fn a_stretch_searched_in_vain_stays_empty_where_people_stay_and_not_where_they_p
     // Brief visitors who come in bursts (ten minutes at three times the rate, twenty with
     // nobody) pass by, but their quiet spells make passes dependent too.
     let world = |stay: f64, rate: f64, bursty: bool| {
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let mut out = Vec::new();
-        let rate = if bursty { 3.0 * rate } else { rate };
-        let exp = |rng: &mut ChaCha8Rng| -(1.0 - rng.random::<f64>()).ln() / rate;
-        let (mut t, mut id) = (exp(&mut rng), 0);
-        while t < SPAN - stay {
-            if !bursty || t % 1800.0 < 600.0 {
-                id += 1;
-                push_stay_for(&mut out, &mut rng, id, t, stay);
-            }
-            t += exp(&mut rng);
-        }
-        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.track.cmp(&b.track)));
-        let grid = hall();
-        let mut model = PeopleModel::over_map(
-            &grid,
-            &ModelParams {
-                bin_length: 86_400.0,
-                ..ModelParams::default()
-            },
-        )
-        .unwrap();
-        let free = free_cells(&grid, model.geometry());
         let found = FoundParams {
             join_gap: 0.0,
             flicker: 0.0,
             ..FoundParams::default()
         };
-        let sight = Sightlines::new(&grid, Sight::Walls);
-        learn_found_static(
-            &mut model,
-            &sight,
-            &free,
-            &out,
-            Some((0.0, SPAN)),
-            &LearnParams::default(),
-            &found,
-        )
-        .unwrap()
-        .revisit
+        learn_with(&visitors(5, bursty, stay, rate), SPAN, &found)
+            .2
+            .revisit
     };
     let stay = world(STAY, STAY_RATE, false);
     let pass = world(STAY / 10.0, 10.0 * STAY_RATE, false);
@@ -309,16 +288,21 @@ fn people_who_come_together_are_one_chance_not_several() {
 /// evenly, or (`bursty`) at three times that rate in the first ten minutes of every half hour
 /// and never in the other twenty.
 fn stayers(seed: u64, bursty: bool) -> Vec<TrackPoint> {
+    visitors(seed, bursty, STAY, STAY_RATE)
+}
+
+/// [`stayers`] who stay `stay` seconds and arrive at `rate` on average.
+fn visitors(seed: u64, bursty: bool, stay: f64, rate: f64) -> Vec<TrackPoint> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::new();
-    let rate = if bursty { 3.0 * STAY_RATE } else { STAY_RATE };
+    let rate = if bursty { 3.0 * rate } else { rate };
     let exp = |rng: &mut ChaCha8Rng| -(1.0 - rng.random::<f64>()).ln() / rate;
     let mut t = exp(&mut rng);
     let mut id = 0;
-    while t < SPAN - STAY {
+    while t < SPAN - stay {
         if !bursty || t % 1800.0 < 600.0 {
             id += 1;
-            push_stay(&mut out, &mut rng, id, t);
+            push_stay_for(&mut out, &mut rng, id, t, stay);
         }
         t += exp(&mut rng);
     }
