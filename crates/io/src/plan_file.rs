@@ -170,7 +170,7 @@ pub fn tree_json(plan: &Plan) -> Value {
     let mut routes = Vec::new();
     let mut stats = PathStats::root();
     let (mut weighted, mut weight) = (0.0, 0.0);
-    for (&step, spec) in plan.tree.steps.iter().zip(plan.child_specs()) {
+    for (i, (&step, spec)) in plan.tree.steps.iter().zip(plan.child_specs()).enumerate() {
         let name = step_name(plan, step);
         let (leaf, ret) = match step {
             Step::Wait { place } => {
@@ -198,7 +198,7 @@ pub fn tree_json(plan: &Plan) -> Value {
                             "kind": "search", "from": places[from].id, "to": places[to].id,
                             "length": s.length, "duration": s.duration(params),
                             "return_distance": s.return_distance,
-                            "valid": spec.tuple.p_success <= s.validity_bound(params),
+                            "valid": plan.actions.analysed_search(i == 0, from, to).is_valid(params),
                             "validity_bound": s.validity_bound(params),
                         }),
                     ),

@@ -19,13 +19,14 @@ pub mod opt;
 mod params;
 pub mod places;
 
+use std::borrow::Cow;
 use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::actions::{ActionParams, ReturnAction, SearchAction, WaitAction};
+use crate::actions::{ActionParams, ReturnAction, SearchAction, StepLaw, Tuple, WaitAction};
 use crate::grid::Point;
 use crate::model::{FoundField, RateField};
 use crate::planning::{AStar, DistanceField, PlannedPath, PlanningSpace, Snapped};
@@ -449,17 +450,17 @@ impl<'a> HelpContext<'a> {
 /// Warnings for the searches of `tree` that break the paper's validity condition.
 fn validity_warnings(actions: &ActionSet, tree: &SearchTree, warnings: &mut Vec<String>) {
     let p = actions.params();
-    // The tuples the analysis uses (a tree's first search has its own).
-    for (s, spec) in tree.steps.iter().zip(actions.child_specs(&tree.steps)) {
+    for (i, s) in tree.steps.iter().enumerate() {
         if let Step::Search { from, to } = *s {
-            let a = actions.search(from, to);
-            if spec.tuple.p_success > a.validity_bound(p) {
+            // As the analysis sees it (a tree's first search has its own law).
+            let a = actions.analysed_search(i == 0, from, to);
+            if !a.is_valid(p) {
                 warnings.push(format!(
                     "search {}→{}: p_s,sp(1/ν_sp) = {:.4} exceeds the paper's validity bound \
                      exp(−l/(l_fail + l)) = {:.4} (l = {:.1} m)",
                     actions.places[from].id,
                     actions.places[to].id,
-                    spec.tuple.p_success,
+                    a.tuple(p).p_success,
                     a.validity_bound(p),
                     a.length
                 ));
@@ -807,52 +808,46 @@ impl ActionSet {
             .collect()
     }
 
-    /// The analysis inputs of the search `from → to` as a tree's first child: on the found
-    /// layer nobody is found in its first τ seconds ([`SearchAction::from_rest`]); on the
-    /// occurrence layer the same as [`Self::child_spec`].
+    /// The analysis inputs of the search `from → to` as a tree's first child
+    /// ([`Self::analysed_search`]).
     pub fn first_search_spec(&self, from: usize, to: usize) -> ChildSpec {
-        if self.quiet_start <= 0.0 {
-            return self.child_spec(Step::Search { from, to });
-        }
-        let p = &self.params;
-        let s = self.search(from, to).from_rest(self.quiet_start, p);
-        let ret = ReturnAction {
-            distance: s.return_distance,
-        };
-        ChildSpec {
-            tuple: s.tuple(p),
-            law: s.law(p),
-            ret_tuple: ret.tuple(p),
-            ret_law: ret.law(p),
+        self.search_spec(&self.analysed_search(true, from, to))
+    }
+
+    /// The search `from → to` as the analysis sees it: as a tree's first child (`first`) on
+    /// the found layer nobody is found in its first τ seconds ([`SearchAction::from_rest`]);
+    /// otherwise, and on the occurrence layer, [`Self::search`] itself.
+    pub fn analysed_search(&self, first: bool, from: usize, to: usize) -> Cow<'_, SearchAction> {
+        let s = self.search(from, to);
+        if first && self.quiet_start > 0.0 {
+            Cow::Owned(s.from_rest(self.quiet_start, &self.params))
+        } else {
+            Cow::Borrowed(s)
         }
     }
 
     /// The analysis inputs of one step: its tuple and law, and those of its return.
     pub fn child_spec(&self, step: Step) -> ChildSpec {
-        let p = &self.params;
-        let (tuple, law, ret) = match step {
+        match step {
             Step::Wait { place } => {
+                let p = &self.params;
                 let w = &self.waits[place];
                 let (tuple, law) = w.tuple_and_law(p);
-                (
-                    tuple,
-                    law,
-                    ReturnAction {
-                        distance: w.return_distance,
-                    },
-                )
+                Self::spec(tuple, law, w.return_distance, p)
             }
-            Step::Search { from, to } => {
-                let s = self.search(from, to);
-                (
-                    s.tuple(p),
-                    s.law(p),
-                    ReturnAction {
-                        distance: s.return_distance,
-                    },
-                )
-            }
-        };
+            Step::Search { from, to } => self.search_spec(self.search(from, to)),
+        }
+    }
+
+    /// The analysis inputs of a search action and its return.
+    fn search_spec(&self, s: &SearchAction) -> ChildSpec {
+        let p = &self.params;
+        Self::spec(s.tuple(p), s.law(p), s.return_distance, p)
+    }
+
+    /// An action's analysis inputs with those of its return over `distance`.
+    fn spec(tuple: Tuple, law: StepLaw, distance: f64, p: &ActionParams) -> ChildSpec {
+        let ret = ReturnAction { distance };
         ChildSpec {
             tuple,
             law,
